@@ -1,0 +1,305 @@
+//! The Ashikhmin–Shirley anisotropic Phong BRDF (Ashikhmin & Shirley, "An Anisotropic
+//! Phong BRDF Model", JGT 5(2), 2000). Equation numbers below are the paper's.
+//!
+//! | parameter | meaning | domain |
+//! |---|---|---|
+//! | `rs` | specular reflectance at normal incidence (RGB) | [0, 1] |
+//! | `rd` | diffuse reflectance of the substrate (RGB); 0 for metals | [0, 1] |
+//! | `nu` | Phong-like exponent along the tangent `u` (the frame's x) | >= 0 |
+//! | `nv` | Phong-like exponent along `v` (the frame's y) | >= 0 |
+
+use super::{BrdfEval, BrdfSample, Lobe, ParamError, Sampling, check_exponent, check_reflectance};
+use crate::sampling::{cosine_hemisphere_pdf, reflect, sample_cosine_hemisphere};
+use glam::{Vec2, Vec3};
+use std::f32::consts::{FRAC_PI_2, PI};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AshikhminShirley {
+    rs: Vec3,
+    rd: Vec3,
+    nu: f32,
+    nv: f32,
+    /// sqrt((nu + 1)(nv + 1)) / (8π), the specular normalisation of eq. 2.
+    spec_norm: f32,
+    sqrt_nu1: f32,
+    sqrt_nv1: f32,
+    /// 28 Rd (1 - Rs) / (23π), the constant of eq. 5; zero for a metal, which then does no
+    /// diffuse work at all.
+    diffuse: Vec3,
+}
+
+impl AshikhminShirley {
+    pub fn new(rs: Vec3, rd: Vec3, nu: f32, nv: f32) -> Result<Self, ParamError> {
+        let rs = check_reflectance("rs", rs)?;
+        let rd = check_reflectance("rd", rd)?;
+        let nu = check_exponent("nu", nu)?;
+        let nv = check_exponent("nv", nv)?;
+        // In f64 so that exponents near f32::MAX do not overflow the product.
+        let spec_norm = (((nu as f64 + 1.0) * (nv as f64 + 1.0)).sqrt() / (8.0 * std::f64::consts::PI)) as f32;
+        Ok(Self {
+            rs,
+            rd,
+            nu,
+            nv,
+            spec_norm,
+            sqrt_nu1: (nu + 1.0).sqrt(),
+            sqrt_nv1: (nv + 1.0).sqrt(),
+            diffuse: 28.0 / (23.0 * PI) * rd * (Vec3::ONE - rs),
+        })
+    }
+
+    pub fn rs(&self) -> Vec3 {
+        self.rs
+    }
+    pub fn rd(&self) -> Vec3 {
+        self.rd
+    }
+    pub fn nu(&self) -> f32 {
+        self.nu
+    }
+    pub fn nv(&self) -> f32 {
+        self.nv
+    }
+
+    /// rho = rho_s + rho_d (eq. 1).
+    pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        let f = self.rho_s(wo, wi);
+        if self.diffuse == Vec3::ZERO { f } else { f + self.rho_d(wo, wi) }
+    }
+
+    /// The specular term rho_s (eqs. 2–4).
+    pub fn rho_s(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let h = (wo + wi).normalize();
+        let k_dot_h = wo.dot(h);
+        schlick_fresnel(self.rs, k_dot_h) * (self.lobe_pdf_at(h, k_dot_h) / wo.z.max(wi.z))
+    }
+
+    /// The diffuse term rho_d (eq. 5).
+    pub fn rho_d(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Vec3::ZERO;
+        }
+        self.diffuse * (diffuse_falloff(wo.z) * diffuse_falloff(wi.z))
+    }
+
+    /// (n·h)^E with E = (nu (h·u)² + nv (h·v)²) / (1 - (h·n)²) (eq. 4), evaluated as
+    /// exp(E · ½ ln(1 - s²)) with s² = (h·u)² + (h·v)² = sin²θh. Exact 1 at h = n, never 0/0,
+    /// and accurate in f32 for exponents far beyond where `powf(n·h, E)` rounds n·h to 1.
+    fn lobe_power(&self, h: Vec3) -> f32 {
+        let a = self.nu * h.x * h.x + self.nv * h.y * h.y; // E · sin²θh
+        if a == 0.0 {
+            return 1.0;
+        }
+        let s2 = (h.x * h.x + h.y * h.y).min(1.0);
+        (a / s2 * 0.5 * (-s2).ln_1p()).exp()
+    }
+
+    /// p_h(h) = sqrt((nu + 1)(nv + 1)) / (2π) · (n·h)^E, the density of
+    /// [`Self::sample_half_vector`] (eq. 6).
+    pub fn half_vector_pdf(&self, h: Vec3) -> f32 {
+        if h.z <= 0.0 {
+            return 0.0;
+        }
+        4.0 * self.spec_norm * self.lobe_power(h)
+    }
+
+    /// Draws a half vector with density p_h (eqs. 9, 10), over the whole hemisphere by
+    /// mirroring the first-quadrant map into the other three quarters of `u.x`.
+    pub fn sample_half_vector(&self, u: Vec2) -> Vec3 {
+        let (cos_phi, sin_phi) = self.sample_azimuth(u.x);
+        let e = self.nu * cos_phi * cos_phi + self.nv * sin_phi * sin_phi;
+        // Eq. 10, cos θ = (1 - ξ2)^(1/(E+1)), in logs so that sin²θ = 1 - cos²θ does not
+        // cancel to 0 in f32 when cos θ rounds to 1 (large E).
+        let ln_cos = (-u.y).ln_1p() / (e + 1.0);
+        let cos_theta = ln_cos.exp();
+        let sin_theta = (-(2.0 * ln_cos).exp_m1()).max(0.0).sqrt();
+        Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, cos_theta)
+    }
+
+    /// (cos φ, sin φ) from eq. 9 in each quarter: q = 0 gives φ(t), q = 1 gives π - φ(1 - t),
+    /// q = 2 gives π + φ(t), q = 3 gives 2π - φ(1 - t): mirrored, so continuous at the seams.
+    fn sample_azimuth(&self, u: f32) -> (f32, f32) {
+        let x = 4.0 * u;
+        let q = (x as u32).min(3);
+        let t = x - q as f32;
+        match q {
+            0 => self.first_quadrant_azimuth(t),
+            1 => {
+                let (c, s) = self.first_quadrant_azimuth(1.0 - t);
+                (-c, s)
+            }
+            2 => {
+                let (c, s) = self.first_quadrant_azimuth(t);
+                (-c, -s)
+            }
+            _ => {
+                let (c, s) = self.first_quadrant_azimuth(1.0 - t);
+                (c, -s)
+            }
+        }
+    }
+
+    /// Eq. 9, φ = atan(sqrt((nu+1)/(nv+1)) tan(πt/2)), written as the atan2 of its sine and
+    /// cosine parts so that t = 1 gives φ = π/2 rather than atan(∞).
+    pub fn first_quadrant_azimuth(&self, t: f32) -> (f32, f32) {
+        let (s, c) = (FRAC_PI_2 * t).sin_cos();
+        let x = self.sqrt_nv1 * c;
+        let y = self.sqrt_nu1 * s;
+        let r = (x * x + y * y).sqrt();
+        (x / r, y / r)
+    }
+
+    /// p(k2) = p_h(h) / (4 (k1·h)) (eq. 8), with k1·h passed in.
+    fn lobe_pdf_at(&self, h: Vec3, k_dot_h: f32) -> f32 {
+        self.spec_norm * self.lobe_power(h) / k_dot_h
+    }
+
+    /// The density of reflecting `wo` about a half vector drawn by `sample_half_vector`.
+    pub fn lobe_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return 0.0;
+        }
+        let h = (wo + wi).normalize();
+        self.lobe_pdf_at(h, wo.dot(h))
+    }
+
+    /// The mixture's probability w of drawing from the specular lobe, for `cos θo = n·wo`.
+    ///
+    /// First estimate (to be settled by measurement): the lobe's share of an estimate of the
+    /// reflected energy, with the specular part taken as Schlick's F at the viewing angle
+    /// and the diffuse part as (1 - Rs) Rd, both averaged over RGB. A metal (Rd = 0) always
+    /// samples the lobe.
+    pub fn lobe_probability(&self, cos_o: f32) -> f32 {
+        if self.diffuse == Vec3::ZERO {
+            return 1.0;
+        }
+        let specular = schlick_fresnel(self.rs, cos_o).element_sum();
+        let diffuse = ((Vec3::ONE - self.rs) * self.rd).element_sum();
+        specular / (specular + diffuse)
+    }
+
+    fn mixture_weight(&self, cos_o: f32, sampling: Sampling) -> f32 {
+        match sampling {
+            Sampling::Mis => self.lobe_probability(cos_o),
+            Sampling::Lobe => 1.0,
+            Sampling::Cosine => 0.0,
+        }
+    }
+
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sampling: Sampling) -> BrdfEval {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return BrdfEval::ZERO;
+        }
+        let h = (wo + wi).normalize();
+        let k_dot_h = wo.dot(h);
+        let lobe_pdf = self.lobe_pdf_at(h, k_dot_h);
+        // rho_s = F p(k2) / max(n·k1, n·k2): eq. 2 with eq. 8 factored out.
+        let mut f = schlick_fresnel(self.rs, k_dot_h) * (lobe_pdf / wo.z.max(wi.z));
+        if self.diffuse != Vec3::ZERO {
+            f += self.rho_d(wo, wi);
+        }
+        let w = self.mixture_weight(wo.z, sampling);
+        let mut pdf = 0.0;
+        if w > 0.0 {
+            pdf += w * lobe_pdf;
+        }
+        if w < 1.0 {
+            pdf += (1.0 - w) * cosine_hemisphere_pdf(wi.z);
+        }
+        BrdfEval { f, pdf }
+    }
+
+    pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let (wi, lobe) = if uc < self.mixture_weight(wo.z, sampling) {
+            (reflect(wo, self.sample_half_vector(u)).normalize(), Lobe::Specular)
+        } else {
+            (sample_cosine_hemisphere(u), Lobe::Diffuse)
+        };
+        if wi.z <= 0.0 {
+            return None;
+        }
+        let BrdfEval { f, pdf } = self.eval(wo, wi, sampling);
+        (pdf > 0.0).then_some(BrdfSample { wi, f, pdf, lobe })
+    }
+}
+
+/// Schlick's approximation F(c) = Rs + (1 - Rs)(1 - c)^5 (eq. 3).
+pub fn schlick_fresnel(rs: Vec3, cos: f32) -> Vec3 {
+    let m = (1.0 - cos).clamp(0.0, 1.0);
+    let m2 = m * m;
+    rs + (Vec3::ONE - rs) * (m2 * m2 * m)
+}
+
+/// 1 - (1 - c/2)^5, the factor of eq. 5 that fades the diffuse term toward grazing.
+fn diffuse_falloff(cos: f32) -> f32 {
+    let m = 1.0 - 0.5 * cos;
+    let m2 = m * m;
+    1.0 - m2 * m2 * m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metal(nu: f32, nv: f32) -> AshikhminShirley {
+        AshikhminShirley::new(Vec3::splat(0.9), Vec3::ZERO, nu, nv).unwrap()
+    }
+
+    #[test]
+    fn lobe_peak_is_exactly_one_at_the_normal() {
+        for n in [0.0, 1.0, 1e3, 1e6, f32::MAX / 4.0] {
+            assert_eq!(metal(n, n).lobe_power(Vec3::Z), 1.0);
+        }
+    }
+
+    #[test]
+    fn lobe_power_of_zero_exponents_is_one_even_on_the_horizon() {
+        assert_eq!(metal(0.0, 0.0).lobe_power(Vec3::X), 1.0);
+        assert_eq!(metal(10.0, 10.0).lobe_power(Vec3::X), 0.0);
+    }
+
+    #[test]
+    fn invalid_parameters_are_named() {
+        let e = AshikhminShirley::new(Vec3::ONE, Vec3::ZERO, -1.0, 0.0).unwrap_err();
+        assert_eq!(e.parameter, "nu");
+        assert_eq!(e.to_string(), "nu = -1: expected a finite exponent >= 0");
+        let e = AshikhminShirley::new(Vec3::ONE, Vec3::ZERO, 1.0, f32::NAN).unwrap_err();
+        assert_eq!(e.parameter, "nv");
+        let e = AshikhminShirley::new(Vec3::new(0.5, 1.5, 0.5), Vec3::ZERO, 1.0, 1.0).unwrap_err();
+        assert_eq!(e.to_string(), "rs = [0.5, 1.5, 0.5]: expected a finite reflectance in [0, 1] per channel");
+        let e = AshikhminShirley::new(Vec3::ONE, Vec3::splat(f32::INFINITY), 1.0, 1.0).unwrap_err();
+        assert_eq!(e.parameter, "rd");
+        let e = AshikhminShirley::new(Vec3::ONE, Vec3::splat(-0.1), 1.0, 1.0).unwrap_err();
+        assert_eq!(e.parameter, "rd");
+    }
+
+    #[test]
+    fn azimuth_quarters_are_mirrored_and_continuous() {
+        let m = metal(10.0, 100.0);
+        for q in 1..4 {
+            let seam = q as f32 / 4.0;
+            let (c0, s0) = m.sample_azimuth(seam - 1e-6);
+            let (c1, s1) = m.sample_azimuth(seam);
+            assert!((c0 - c1).abs() < 1e-4 && (s0 - s1).abs() < 1e-4, "seam {q}");
+        }
+        // Mirror symmetry: u and 1/2 - u give φ and π - φ.
+        let (c, s) = m.sample_azimuth(0.1);
+        let (cm, sm) = m.sample_azimuth(0.4);
+        assert!((c + cm).abs() < 1e-5 && (s - sm).abs() < 1e-5);
+    }
+
+    #[test]
+    fn metals_sample_only_the_lobe_and_mixtures_both() {
+        let dielectric = AshikhminShirley::new(Vec3::splat(0.05), Vec3::splat(0.8), 400.0, 400.0).unwrap();
+        let w = dielectric.lobe_probability(1.0);
+        assert!(w > 0.0 && w < 1.0, "{w}");
+        assert!(dielectric.lobe_probability(0.05) > w, "Fresnel raises w toward grazing");
+        assert_eq!(metal(10.0, 10.0).lobe_probability(0.3), 1.0);
+    }
+}

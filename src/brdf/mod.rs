@@ -1,0 +1,140 @@
+//! Materials: the Ashikhmin–Shirley anisotropic Phong BRDF and Lambert beside it.
+//!
+//! # Conventions (stated once, used everywhere)
+//! - Everything works in the local shading frame: `z` is the shading normal `n`, `x` the
+//!   tangent `u` (which carries `nu`), `y = z × x` the tangent `v` (which carries `nv`).
+//! - `wo` (the paper's k2, toward the viewer) and `wi` (k1, toward the light) are unit
+//!   vectors pointing *away* from the surface. Reflection only: `f = 0` unless both have z > 0.
+//! - `f` never includes the cosine; [`BrdfSample::weight`] is `f · cos θi / pdf`.
+//! - Every pdf is with respect to solid angle; colours are linear RGB in a [`Vec3`].
+//!
+//! The interface holds no renderer types: a material is a small `Copy` value, and `eval`,
+//! `sample` and `pdf` allocate nothing.
+
+mod ashikhmin_shirley;
+mod lambert;
+
+pub use ashikhmin_shirley::AshikhminShirley;
+pub use lambert::Lambert;
+
+use glam::{Vec2, Vec3};
+
+/// How directions are drawn at a hit on an Ashikhmin–Shirley surface. All three are
+/// unbiased (each pdf is positive wherever the BRDF is); they differ in variance.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Sampling {
+    /// One-sample mixture of the specular lobe (eqs. 6–10) and the cosine distribution,
+    /// weighted by the balance heuristic over the two.
+    #[default]
+    Mis,
+    /// Always the specular lobe.
+    Lobe,
+    /// Always the cosine distribution.
+    Cosine,
+}
+
+/// Which strategy drew a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lobe {
+    Specular,
+    Diffuse,
+}
+
+/// A direction drawn by [`Material::sample`], with `f` and the (mixture) pdf at it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BrdfSample {
+    pub wi: Vec3,
+    pub f: Vec3,
+    pub pdf: f32,
+    pub lobe: Lobe,
+}
+
+impl BrdfSample {
+    /// The Monte Carlo weight `f · cos θi / pdf` that multiplies a path's throughput.
+    pub fn weight(&self) -> Vec3 {
+        self.f * (self.wi.z / self.pdf)
+    }
+}
+
+/// `f` and the pdf of one direction pair, computed together because they share the half vector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BrdfEval {
+    pub f: Vec3,
+    pub pdf: f32,
+}
+
+impl BrdfEval {
+    const ZERO: BrdfEval = BrdfEval { f: Vec3::ZERO, pdf: 0.0 };
+}
+
+/// A closed set of materials; `match` dispatch, no trait objects on the hot path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Material {
+    AshikhminShirley(AshikhminShirley),
+    Lambert(Lambert),
+}
+
+impl Material {
+    /// The BRDF value (no cosine).
+    pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        match self {
+            Material::AshikhminShirley(m) => m.f(wo, wi),
+            Material::Lambert(m) => m.f(wo, wi),
+        }
+    }
+
+    /// The density with which `sample` draws `wi`, given `wo`.
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, sampling: Sampling) -> f32 {
+        self.eval(wo, wi, sampling).pdf
+    }
+
+    /// `f` and `pdf` at once.
+    pub fn eval(&self, wo: Vec3, wi: Vec3, sampling: Sampling) -> BrdfEval {
+        match self {
+            Material::AshikhminShirley(m) => m.eval(wo, wi, sampling),
+            Material::Lambert(m) => m.eval(wo, wi),
+        }
+    }
+
+    /// Draws `wi` for `wo`: `uc` picks the lobe, `u` places the direction. `None` when the
+    /// drawn direction carries no energy (below the horizon: the model's main loss).
+    pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
+        match self {
+            Material::AshikhminShirley(m) => m.sample(wo, uc, u, sampling),
+            Material::Lambert(m) => m.sample(wo, u),
+        }
+    }
+}
+
+/// A material parameter outside its domain.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{parameter} = {value}: expected {expected}")]
+pub struct ParamError {
+    pub parameter: &'static str,
+    pub value: String,
+    pub expected: &'static str,
+}
+
+fn check_reflectance(parameter: &'static str, value: Vec3) -> Result<Vec3, ParamError> {
+    if value.is_finite() && value.cmpge(Vec3::ZERO).all() && value.cmple(Vec3::ONE).all() {
+        Ok(value)
+    } else {
+        Err(ParamError {
+            parameter,
+            value: format!("[{}, {}, {}]", value.x, value.y, value.z),
+            expected: "a finite reflectance in [0, 1] per channel",
+        })
+    }
+}
+
+fn check_exponent(parameter: &'static str, value: f32) -> Result<f32, ParamError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ParamError {
+            parameter,
+            value: value.to_string(),
+            expected: "a finite exponent >= 0",
+        })
+    }
+}

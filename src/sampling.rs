@@ -1,0 +1,64 @@
+//! Warps from the unit square to directions, each beside its pdf (solid-angle measure).
+
+use glam::{Vec2, Vec3};
+use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4};
+
+/// Shirley–Chiu concentric map from [0,1)² to the unit disk: area-preserving and
+/// continuous, so stratified inputs stay stratified.
+pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
+    let o = 2.0 * u - Vec2::ONE;
+    if o == Vec2::ZERO {
+        return Vec2::ZERO;
+    }
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, FRAC_PI_4 * (o.y / o.x))
+    } else {
+        (o.y, FRAC_PI_2 - FRAC_PI_4 * (o.x / o.y))
+    };
+    let (s, c) = theta.sin_cos();
+    r * Vec2::new(c, s)
+}
+
+/// Cosine-weighted direction about +z (Malley's method); density `cosine_hemisphere_pdf`.
+pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
+    let d = sample_concentric_disk(u);
+    let z = (1.0 - d.length_squared()).max(0.0).sqrt();
+    Vec3::new(d.x, d.y, z)
+}
+
+/// Density of `sample_cosine_hemisphere`: cos θ / π.
+pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
+    cos_theta.max(0.0) * FRAC_1_PI
+}
+
+/// Mirror `wo` about `h` (eq. 7: k2 = -k1 + 2 (k1·h) h).
+pub fn reflect(wo: Vec3, h: Vec3) -> Vec3 {
+    2.0 * wo.dot(h) * h - wo
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn concentric_disk_stays_in_the_disk_and_hits_its_rim() {
+        for i in 0..=64 {
+            for j in 0..=64 {
+                let u = Vec2::new(i as f32, j as f32) / 64.0;
+                assert!(sample_concentric_disk(u).length() <= 1.0 + 1e-6, "{u}");
+            }
+        }
+        let rim = sample_concentric_disk(Vec2::new(1.0, 0.5));
+        assert!((rim.length() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn reflection_keeps_the_angle_to_h() {
+        let wo = Vec3::new(0.3, -0.2, 0.9).normalize();
+        let h = Vec3::new(-0.1, 0.25, 0.95).normalize();
+        let wi = reflect(wo, h);
+        assert!((wi.length() - 1.0).abs() < 1e-6);
+        assert!((wi.dot(h) - wo.dot(h)).abs() < 1e-6);
+        assert!(((wo + wi).normalize() - h).length() < 1e-6);
+    }
+}

@@ -1,0 +1,54 @@
+//! float32 against float64: the f32 BRDF agrees with a plain f64 transcription of eqs. 2, 3
+//! and 5 (trigonometric exponent, `powf`) to 1e-3 relative across the lobe, for exponents up
+//! to 1e6 — where `powf(n·h, E)` in f32 would round n·h to 1 and lose the lobe entirely.
+
+use super::{rng, uniform_hemisphere};
+use glam::{DVec3, Vec2, Vec3};
+use lobe::brdf::AshikhminShirley;
+use lobe::sampling::reflect;
+use rand::Rng;
+use std::f64::consts::PI;
+
+/// Eqs. 2 (with E = nu cos²φ + nv sin²φ), 3 and 5 in f64, from the same f32 inputs.
+fn reference(rs: f32, rd: f32, nu: f32, nv: f32, wo: Vec3, wi: Vec3) -> f64 {
+    let (rs, rd, nu, nv) = (rs as f64, rd as f64, nu as f64, nv as f64);
+    let (k2, k1) = (wo.as_dvec3(), wi.as_dvec3());
+    let h: DVec3 = (k1 + k2).normalize();
+    let phi = h.y.atan2(h.x);
+    let e = nu * phi.cos().powi(2) + nv * phi.sin().powi(2);
+    let kh = k1.dot(h);
+    let fresnel = rs + (1.0 - rs) * (1.0 - kh).powi(5);
+    let specular = ((nu + 1.0) * (nv + 1.0)).sqrt() / (8.0 * PI) * h.z.powf(e) / (kh * k1.z.max(k2.z)) * fresnel;
+    let diffuse = 28.0 * rd / (23.0 * PI) * (1.0 - rs) * (1.0 - (1.0 - k1.z / 2.0).powi(5)) * (1.0 - (1.0 - k2.z / 2.0).powi(5));
+    specular + diffuse
+}
+
+/// Pairs near the lobe: wi reflected about a half vector drawn from the lobe itself, kept
+/// when the specular value is within 1e-4 of the lobe's peak for that wo (about 4.3 lobe
+/// widths), since "across the lobe" is where a render spends its samples.
+#[test]
+fn f32_matches_f64_across_the_lobe() {
+    let mut rng = rng(11);
+    let mut checked = 0;
+    for (nu, nv) in [(100.0, 100.0), (1e4, 1e4), (1e6, 1e6), (1e6, 10.0), (10.0, 1e6), (1e5, 1e3)] {
+        let (rs, rd) = (0.05, 0.5);
+        let m = AshikhminShirley::new(Vec3::splat(rs), Vec3::splat(rd), nu, nv).unwrap();
+        for _ in 0..20_000 {
+            let wo = uniform_hemisphere(&mut rng);
+            let h = m.sample_half_vector(Vec2::new(rng.random(), rng.random()));
+            let wi = reflect(wo, h).normalize();
+            if wi.z <= 1e-3 || wo.z <= 1e-3 {
+                continue;
+            }
+            let peak = reference(rs, 0.0, nu, nv, wo, reflect(wo, Vec3::Z));
+            let truth = reference(rs, rd, nu, nv, wo, wi);
+            if reference(rs, 0.0, nu, nv, wo, wi) < 1e-4 * peak {
+                continue;
+            }
+            let got = m.f(wo, wi).x as f64;
+            assert!((got / truth - 1.0).abs() < 1e-3, "f32 {got} vs f64 {truth} at nu={nu} nv={nv} wo={wo} wi={wi}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 100_000, "only {checked} pairs were near a lobe");
+}

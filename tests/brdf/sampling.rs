@@ -1,0 +1,132 @@
+//! Samples agree with `f` and `pdf`; all three strategies are unbiased estimators of the
+//! albedo; nothing ever returns NaN or Inf.
+
+use super::{ashikhmin_shirley, lambert, rng, view};
+use glam::{DVec3, Vec2, Vec3};
+use lobe::albedo::directional_albedo;
+use lobe::brdf::{Lobe, Material, Sampling};
+use rand::Rng;
+
+const STRATEGIES: [Sampling; 3] = [Sampling::Mis, Sampling::Lobe, Sampling::Cosine];
+
+fn close(a: f32, b: f32) -> bool {
+    (a - b).abs() <= 1e-5 * a.abs().max(b.abs())
+}
+
+/// A sample's value and pdf are `f` and `pdf` at its direction (to f32 rounding, 1e-5
+/// relative, since the sampled direction is renormalised), its weight is f·cos/pdf, and
+/// its lobe is the one the mixture picked.
+#[test]
+fn samples_agree_with_f_and_pdf() {
+    let mut rng = rng(3);
+    let materials = [ashikhmin_shirley(0.05, 0.8, 400.0, 400.0), ashikhmin_shirley(0.5, 0.3, 10.0, 1000.0), lambert(0.5)];
+    for m in materials {
+        for sampling in STRATEGIES {
+            let mut drawn = [0usize; 2];
+            for _ in 0..100_000 {
+                let wo = super::uniform_hemisphere(&mut rng);
+                let Some(s) = m.sample(wo, rng.random(), Vec2::new(rng.random(), rng.random()), sampling) else {
+                    continue;
+                };
+                let e = m.eval(wo, s.wi, sampling);
+                assert!((s.f - e.f).abs().max_element() <= 1e-5 * e.f.max_element(), "{s:?} vs {e:?}");
+                assert!(close(s.pdf, e.pdf) && close(s.pdf, m.pdf(wo, s.wi, sampling)), "{s:?} vs {e:?}");
+                assert!((s.f - m.f(wo, s.wi)).abs().max_element() <= 1e-5 * e.f.max_element());
+                assert_eq!(s.weight(), s.f * (s.wi.z / s.pdf));
+                assert!((s.wi.length() - 1.0).abs() < 1e-5 && s.wi.z > 0.0);
+                drawn[(s.lobe == Lobe::Diffuse) as usize] += 1;
+            }
+            let expect_specular = matches!(m, Material::AshikhminShirley(_)) && sampling != Sampling::Cosine;
+            let expect_diffuse = matches!(m, Material::Lambert(_)) || sampling != Sampling::Lobe;
+            assert_eq!((drawn[0] > 0, drawn[1] > 0), (expect_specular, expect_diffuse), "{m:?} {sampling:?}: {drawn:?}");
+        }
+    }
+}
+
+/// The mean weight of 10⁶ samples estimates the directional albedo, which the quadrature
+/// gives independently. Allowed: 5 standard errors of the mean (estimated from the samples'
+/// own variance) plus the quadrature's error estimate. Every strategy must pass on every
+/// material, including the ones it samples badly: unbiased is not the same as efficient.
+#[test]
+fn every_strategy_is_an_unbiased_estimator_of_the_albedo() {
+    const N: usize = 1_000_000;
+    let cases = [
+        (ashikhmin_shirley(0.05, 0.8, 400.0, 400.0), 0.0),
+        (ashikhmin_shirley(0.05, 0.8, 400.0, 400.0), 75.0),
+        (ashikhmin_shirley(0.5, 0.5, 10.0, 100.0), 45.0),
+        (ashikhmin_shirley(0.9, 0.0, 10.0, 100.0), 85.0),
+        (ashikhmin_shirley(0.2, 1.0, 0.0, 0.0), 30.0),
+        (lambert(0.6), 50.0),
+    ];
+    for (k, (m, theta)) in cases.into_iter().enumerate() {
+        let wo = view(theta, 20.0);
+        let truth = directional_albedo(&m, wo);
+        for (j, sampling) in STRATEGIES.into_iter().enumerate() {
+            let mut rng = rng(1000 + 10 * k as u64 + j as u64);
+            let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
+            for _ in 0..N {
+                let w = m
+                    .sample(wo, rng.random(), Vec2::new(rng.random(), rng.random()), sampling)
+                    .map_or(DVec3::ZERO, |s| s.weight().as_dvec3());
+                sum += w;
+                sum2 += w * w;
+            }
+            let mean = sum / N as f64;
+            let std_error = ((sum2 / N as f64 - mean * mean).max(DVec3::ZERO) / N as f64).map(f64::sqrt);
+            let deviation = (mean - truth.value).abs();
+            let allowed = 5.0 * std_error + DVec3::splat(truth.error + 1e-6);
+            assert!(deviation.cmple(allowed).all(), "{m:?} θo={theta} {sampling:?}: MC {mean} vs {:?} (allowed {allowed})", truth);
+        }
+    }
+}
+
+/// No NaN or Inf from f, pdf, sample or weight over exponents 0..1e6, cosines down to 1e-7
+/// and random numbers at 0 and just below 1.
+#[test]
+fn nothing_is_ever_non_finite() {
+    let exponents = [0.0, 1.0, 1e6];
+    let cosines = [1.0, 0.5, 1e-3, 1e-5, 1e-7];
+    let azimuths = [0.0f32, 1.0, 2.5, 4.0];
+    let xis = [0.0, 0.5, 1.0 - f32::EPSILON / 2.0];
+    let dir = |c: f32, phi: f32| {
+        let s = (1.0 - c * c).sqrt();
+        Vec3::new(s * phi.cos(), s * phi.sin(), c)
+    };
+    let mut checked = 0;
+    for nu in exponents {
+        for nv in exponents {
+            for (rs, rd) in [(0.0, 0.0), (1.0, 0.0), (0.05, 1.0), (0.0, 1.0)] {
+                let m = ashikhmin_shirley(rs, rd, nu, nv);
+                for co in cosines {
+                    for po in azimuths {
+                        let wo = dir(co, po);
+                        for ci in cosines {
+                            for pi in azimuths {
+                                let wi = dir(ci, pi);
+                                for sampling in STRATEGIES {
+                                    let e = m.eval(wo, wi, sampling);
+                                    assert!(e.f.is_finite() && e.f.cmpge(Vec3::ZERO).all(), "{m:?} {wo} {wi}: {e:?}");
+                                    assert!(e.pdf.is_finite() && e.pdf >= 0.0, "{m:?} {wo} {wi}: {e:?}");
+                                }
+                            }
+                        }
+                        for uc in xis {
+                            for u0 in xis {
+                                for u1 in xis {
+                                    for sampling in STRATEGIES {
+                                        if let Some(s) = m.sample(wo, uc, Vec2::new(u0, u1), sampling) {
+                                            assert!(s.pdf.is_finite() && s.pdf > 0.0, "{s:?}");
+                                            assert!(s.weight().is_finite(), "{m:?} wo={wo}: {s:?}");
+                                            checked += 1;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000, "{checked}");
+}
