@@ -14,23 +14,24 @@ use crate::sampling::reflect;
 use glam::{DVec2, DVec3, Vec3};
 use std::f64::consts::TAU;
 
-/// Target of the error estimate of the specular part, and its cost cap.
-const TOLERANCE: f64 = 1e-6;
+/// The error estimate `directional_albedo` aims at, and the cost cap of every quadrature.
+pub const TOLERANCE: f64 = 1e-6;
 const MAX_CELLS: usize = 6000;
 
 /// The directional albedo of `material` for the view direction `wo` (local frame, z up).
 pub fn directional_albedo(material: &Material, wo: Vec3) -> Estimate {
     match material {
         Material::AshikhminShirley(m) => {
-            let specular = specular_albedo(m, wo);
+            let specular = specular_albedo(m, wo, TOLERANCE);
             Estimate { value: specular.value + diffuse_albedo(m, wo), error: specular.error }
         }
         Material::Lambert(m) => Estimate { value: integrate_over_cos_theta(|wi| m.f(wo, wi)), error: 0.0 },
     }
 }
 
-/// ∫ rho_s cos θi dωi in half-vector space (see the module docs).
-pub fn specular_albedo(m: &AshikhminShirley, wo: Vec3) -> Estimate {
+/// ∫ rho_s cos θi dωi in half-vector space (see the module docs), to an error estimate of
+/// `tolerance` where 6000 cells reach it.
+pub fn specular_albedo(m: &AshikhminShirley, wo: Vec3, tolerance: f64) -> Estimate {
     if wo.z <= 0.0 {
         return Estimate { value: DVec3::ZERO, error: 0.0 };
     }
@@ -50,7 +51,7 @@ pub fn specular_albedo(m: &AshikhminShirley, wo: Vec3) -> Estimate {
             (lo, lo + DVec2::new(0.25, 0.5))
         })
         .collect();
-    integrate_2d(integrand, &cells, TOLERANCE, MAX_CELLS)
+    integrate_2d(integrand, &cells, tolerance, MAX_CELLS)
 }
 
 /// ∫ rho_d cos θi dωi (eq. 5), exact up to rounding.

@@ -72,9 +72,8 @@ impl AshikhminShirley {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Vec3::ZERO;
         }
-        let h = (wo + wi).normalize();
-        let k_dot_h = wo.dot(h);
-        schlick_fresnel(self.rs, k_dot_h) * (self.lobe_pdf_at(h, k_dot_h) / wo.z.max(wi.z))
+        let hv = HalfVector::new(wo, wi);
+        schlick_fresnel(self.rs, hv.one_minus_k_dot_h) * (self.lobe_pdf_at(hv.h, hv.k_dot_h) / wo.z.max(wi.z))
     }
 
     /// The diffuse term rho_d (eq. 5).
@@ -86,15 +85,18 @@ impl AshikhminShirley {
     }
 
     /// (n·h)^E with E = (nu (h·u)² + nv (h·v)²) / (1 - (h·n)²) (eq. 4), evaluated as
-    /// exp(E · ½ ln(1 - s²)) with s² = (h·u)² + (h·v)² = sin²θh. Exact 1 at h = n, never 0/0,
-    /// and accurate in f32 for exponents far beyond where `powf(n·h, E)` rounds n·h to 1.
+    /// exp(E ln cos θh). Near the pole ln cos θh = ½ ln(1 - s²) with s² = (h·u)² + (h·v)²
+    /// = sin²θh, accurate in f32 for exponents far beyond where `powf(n·h, E)` rounds n·h to
+    /// 1; near the horizon ln(h·n) itself, since there 1 - s² has lost its digits. Exactly 1
+    /// at h = n, never 0/0.
     fn lobe_power(&self, h: Vec3) -> f32 {
         let a = self.nu * h.x * h.x + self.nv * h.y * h.y; // E · sin²θh
         if a == 0.0 {
             return 1.0;
         }
-        let s2 = (h.x * h.x + h.y * h.y).min(1.0);
-        (a / s2 * 0.5 * (-s2).ln_1p()).exp()
+        let s2 = h.x * h.x + h.y * h.y;
+        let ln_cos = if s2 < 0.5 { 0.5 * (-s2).ln_1p() } else { h.z.max(0.0).ln() };
+        (a / s2 * ln_cos).exp()
     }
 
     /// p_h(h) = sqrt((nu + 1)(nv + 1)) / (2π) · (n·h)^E, the density of
@@ -162,8 +164,8 @@ impl AshikhminShirley {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return 0.0;
         }
-        let h = (wo + wi).normalize();
-        self.lobe_pdf_at(h, wo.dot(h))
+        let hv = HalfVector::new(wo, wi);
+        self.lobe_pdf_at(hv.h, hv.k_dot_h)
     }
 
     /// The mixture's probability w of drawing from the specular lobe, for `cos θo = n·wo`.
@@ -176,7 +178,7 @@ impl AshikhminShirley {
         if self.diffuse == Vec3::ZERO {
             return 1.0;
         }
-        let specular = schlick_fresnel(self.rs, cos_o).element_sum();
+        let specular = schlick_fresnel(self.rs, 1.0 - cos_o).element_sum();
         let diffuse = ((Vec3::ONE - self.rs) * self.rd).element_sum();
         specular / (specular + diffuse)
     }
@@ -193,11 +195,10 @@ impl AshikhminShirley {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return BrdfEval::ZERO;
         }
-        let h = (wo + wi).normalize();
-        let k_dot_h = wo.dot(h);
-        let lobe_pdf = self.lobe_pdf_at(h, k_dot_h);
+        let hv = HalfVector::new(wo, wi);
+        let lobe_pdf = self.lobe_pdf_at(hv.h, hv.k_dot_h);
         // rho_s = F p(k2) / max(n·k1, n·k2): eq. 2 with eq. 8 factored out.
-        let mut f = schlick_fresnel(self.rs, k_dot_h) * (lobe_pdf / wo.z.max(wi.z));
+        let mut f = schlick_fresnel(self.rs, hv.one_minus_k_dot_h) * (lobe_pdf / wo.z.max(wi.z));
         if self.diffuse != Vec3::ZERO {
             f += self.rho_d(wo, wi);
         }
@@ -229,9 +230,29 @@ impl AshikhminShirley {
     }
 }
 
-/// Schlick's approximation F(c) = Rs + (1 - Rs)(1 - c)^5 (eq. 3).
-pub fn schlick_fresnel(rs: Vec3, cos: f32) -> Vec3 {
-    let m = (1.0 - cos).clamp(0.0, 1.0);
+/// The half vector of a direction pair with k·h and 1 - k·h computed without cancellation.
+struct HalfVector {
+    h: Vec3,
+    k_dot_h: f32,
+    one_minus_k_dot_h: f32,
+}
+
+impl HalfVector {
+    /// For unit k1, k2: k·h = |k1 + k2| / 2 and 1 - k·h = |k1 - k2|² / (4 (1 + k·h)). Unlike
+    /// `wo.dot(h)`, both stay accurate when k1 and k2 are nearly opposite (grazing, where the
+    /// dot product cancels) or nearly equal (retro-reflection, where 1 - k·h cancels), and
+    /// both are symmetric in k1, k2, so reciprocity holds to the bit.
+    fn new(k1: Vec3, k2: Vec3) -> Self {
+        let sum = k1 + k2;
+        let length = sum.length();
+        let k_dot_h = 0.5 * length;
+        Self { h: sum / length, k_dot_h, one_minus_k_dot_h: (k1 - k2).length_squared() / (4.0 * (1.0 + k_dot_h)) }
+    }
+}
+
+/// Schlick's approximation F(c) = Rs + (1 - Rs)(1 - c)^5 (eq. 3), from 1 - c.
+pub fn schlick_fresnel(rs: Vec3, one_minus_cos: f32) -> Vec3 {
+    let m = one_minus_cos.clamp(0.0, 1.0);
     let m2 = m * m;
     rs + (Vec3::ONE - rs) * (m2 * m2 * m)
 }

@@ -1,6 +1,6 @@
 //! χ² goodness of fit of every sampler against its own pdf, in the manner of Mitsuba 3's
 //! `chi2.py` and pbrt-v4's tests: 10⁶ independent samples are binned on a grid, each cell's
-//! expected count is the pdf integrated over it (Gauss–Legendre, 8×8 nodes per cell), cells
+//! expected count is the pdf integrated over it (Gauss–Legendre, 32×32 nodes per cell), cells
 //! expecting fewer than 5 are pooled into one, and the fit is rejected when the χ² p-value
 //! falls below a Šidák-corrected α: with TESTS tests in this file, α' = 1 - (1 - 0.01)^(1/TESTS),
 //! so that the whole suite wrongly rejects a correct sampler with probability 0.01.
@@ -47,11 +47,21 @@ impl Grid {
         Some(j * self.res.0 + i)
     }
 
-    /// ∫ density over each cell, by 8×8 Gauss–Legendre.
+    /// ∫ density over each cell, by 8×8 Gauss–Legendre on each of 4×4 sub-cells: a grazing
+    /// reflected lobe is squeezed in azimuth to a fraction of a cell, and a single 8×8 rule
+    /// then misjudges the cell by ~15 % (seen at n = 400, θo = 89°).
     fn integrate(&self, density: impl Fn(DVec2) -> f64) -> Vec<f64> {
+        const SUB: usize = 4;
         const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
         const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
-        let nodes: Vec<(f64, f64)> = X.iter().zip(W).flat_map(|(&x, w)| [(0.5 - 0.5 * x, 0.5 * w), (0.5 + 0.5 * x, 0.5 * w)]).collect();
+        let nodes: Vec<(f64, f64)> = (0..SUB)
+            .flat_map(|k| {
+                X.iter().zip(W).flat_map(move |(&x, w)| {
+                    let (lo, size) = (k as f64 / SUB as f64, 1.0 / SUB as f64);
+                    [(lo + size * (0.5 - 0.5 * x), size * 0.5 * w), (lo + size * (0.5 + 0.5 * x), size * 0.5 * w)]
+                })
+            })
+            .collect();
         let size = (self.hi - self.lo) / DVec2::new(self.res.0 as f64, self.res.1 as f64);
         let mut out = Vec::with_capacity(self.res.0 * self.res.1);
         for j in 0..self.res.1 {
@@ -263,3 +273,4 @@ fn direction_harness_rejects_the_known_bugs() {
     let m = as_params(ashikhmin_shirley(1.0, 0.0, 10.0, 10.0));
     assert_rejected(broken_lobe_p_value(601, &m, |u| cosine_weighted_half_vector(&m, u)), "pdf = D for D·cos θh");
 }
+

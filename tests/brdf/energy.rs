@@ -1,7 +1,8 @@
 //! Energy conservation: directional albedo <= 1 over the whole parameter grid.
 //!
 //! The albedo comes from `lobe::albedo`'s deterministic quadrature, which calls the BRDF's
-//! own `rho_s` and `rho_d`. The bound allowed is 1 + the quadrature's error estimate +
+//! own `rho_s` and `rho_d`, here to an error estimate of 1e-5 (the bound includes it, so a
+//! tighter one would only cost time). The bound allowed is 1 + the quadrature's error estimate +
 //! 1e-5, the last for f32 rounding in the integrand (relative error about 1e-6 at each node).
 //! Rs enters linearly, so the three Rs < 1 of the grid ride in the three colour channels of
 //! one material and Rs = 1 in a second: the quadrature then refines on the worst channel.
@@ -23,7 +24,7 @@ fn check_exponents(nu: f32, nv: f32) -> f64 {
         for &phi in azimuths {
             let wo = view(theta, phi);
             for rs in rs_sets {
-                let specular = specular_albedo(&AshikhminShirley::new(rs, Vec3::ZERO, nu, nv).unwrap(), wo);
+                let specular = specular_albedo(&AshikhminShirley::new(rs, Vec3::ZERO, nu, nv).unwrap(), wo, 1e-5);
                 for rd in RD {
                     let m = AshikhminShirley::new(rs, Vec3::splat(rd), nu, nv).unwrap();
                     let albedo = specular.value + diffuse_albedo(&m, wo);

@@ -32,28 +32,36 @@ fn direction(phi: f64, theta: f64) -> Vec3 {
     DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()).as_vec3()
 }
 
-/// θ breaks doubling from a fraction of the narrowest lobe width up to π/2.
+/// Breaks in t = sqrt(cos θh) halving the distance to t = 1 down to a fraction of the
+/// narrowest lobe's width there, 1 / (2 (E + 1)).
 fn lobe_breaks(nu: f32, nv: f32) -> Vec<f64> {
-    let mut breaks = vec![0.0];
-    let mut t = 0.25 / (nu.max(nv) as f64 + 1.0).sqrt();
-    while t < FRAC_PI_2 {
-        breaks.push(t);
-        t *= 2.0;
+    let mut breaks = vec![1.0];
+    let mut gap = 0.125 / (nu.max(nv) as f64 + 1.0);
+    while gap < 1.0 {
+        breaks.push(1.0 - gap);
+        gap *= 2.0;
     }
-    breaks.push(FRAC_PI_2);
+    breaks.push(0.0);
+    breaks.reverse();
     breaks
 }
 
 /// p_h integrates to 1 over the hemisphere, for every exponent pair of the grid. The
-/// integral is taken in plain spherical coordinates (independent of the sampler's map) to an
-/// error estimate of 1e-7; the allowed deviation, 1e-5, is that plus f32 rounding of p_h.
+/// integral is taken over (φ, t) with cos θ = t², dω = 2t dt dφ (independent of the
+/// sampler's map; the square root tames the cos^E θ endpoint of small E at the horizon) to
+/// an error estimate of 1e-7. Allowed: 1e-5 (f32 rounding of p_h) plus the estimate.
 #[test]
 fn half_vector_density_integrates_to_one() {
     for nu in EXPONENTS {
         for nv in EXPONENTS {
             let m = params(nu, nv);
             let e = integrate_2d(
-                |p| DVec3::splat(m.half_vector_pdf(direction(p.x, p.y)) as f64 * p.y.sin()),
+                |p| {
+                    let (phi, t) = (p.x, p.y);
+                    let s = (1.0 - t.powi(4)).max(0.0).sqrt();
+                    let h = DVec3::new(s * phi.cos(), s * phi.sin(), t * t).as_vec3();
+                    DVec3::splat(m.half_vector_pdf(h) as f64 * 2.0 * t)
+                },
                 &cells(64, &lobe_breaks(nu, nv)),
                 1e-7,
                 40_000,
@@ -136,12 +144,13 @@ fn the_sampler_loses_exactly_the_horizon_loss() {
 }
 
 /// The model's main energy loss shrinks as the lobe narrows, at every incidence: strictly
-/// decreasing along n = 1, 10, ..., 1e5, and below 1 % by n = 1e4 short of grazing.
+/// decreasing along n = 1, 10, ..., 1e5, and below 1 % by n = 1e4 up to 80°.
 #[test]
 fn the_loss_shrinks_as_the_exponents_grow() {
     for theta in [0.0, 45.0, 80.0, 89.0] {
         let losses: Vec<f64> = EXPONENTS[1..].iter().map(|&n| horizon_loss(n, n, theta, 0.0)).collect();
-        assert!(losses.windows(2).all(|w| w[1] < w[0]), "θo={theta}: {losses:?}");
+        // Strictly decreasing until it underflows f64 (2^-5000 at normal incidence).
+        assert!(losses.windows(2).all(|w| w[1] < w[0] || w[0] == 0.0), "θo={theta}: {losses:?}");
         if theta <= 80.0 {
             assert!(losses[4] < 0.01, "θo={theta}: {losses:?}");
         }

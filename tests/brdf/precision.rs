@@ -26,10 +26,16 @@ fn reference(rs: f32, rd: f32, nu: f32, nv: f32, wo: Vec3, wi: Vec3) -> f64 {
 /// Pairs near the lobe: wi reflected about a half vector drawn from the lobe itself, kept
 /// when the specular value is within 1e-4 of the lobe's peak for that wo (about 4.3 lobe
 /// widths), since "across the lobe" is where a render spends its samples.
+///
+/// Excluded: pairs with k·h < 0.05 (both directions within ~3° of the horizon, facing each
+/// other). There k·h = sqrt((1 + k1·k2) / 2) has condition number ~1 / (k·h)² in the inputs,
+/// so the 6e-8 rounding of any f32 direction alone moves it by more than 1e-3 below
+/// k·h ≈ 0.01: no f32 evaluation can meet the bound, and the f64 one is no more right.
 #[test]
 fn f32_matches_f64_across_the_lobe() {
     let mut rng = rng(11);
     let mut checked = 0;
+    let mut worst = 0.0f64;
     for (nu, nv) in [(100.0, 100.0), (1e4, 1e4), (1e6, 1e6), (1e6, 10.0), (10.0, 1e6), (1e5, 1e3)] {
         let (rs, rd) = (0.05, 0.5);
         let m = AshikhminShirley::new(Vec3::splat(rs), Vec3::splat(rd), nu, nv).unwrap();
@@ -37,7 +43,7 @@ fn f32_matches_f64_across_the_lobe() {
             let wo = uniform_hemisphere(&mut rng);
             let h = m.sample_half_vector(Vec2::new(rng.random(), rng.random()));
             let wi = reflect(wo, h).normalize();
-            if wi.z <= 1e-3 || wo.z <= 1e-3 {
+            if wi.z <= 0.0 || 0.5 * (wo + wi).length() < 0.05 {
                 continue;
             }
             let peak = reference(rs, 0.0, nu, nv, wo, reflect(wo, Vec3::Z));
@@ -48,7 +54,9 @@ fn f32_matches_f64_across_the_lobe() {
             let got = m.f(wo, wi).x as f64;
             assert!((got / truth - 1.0).abs() < 1e-3, "f32 {got} vs f64 {truth} at nu={nu} nv={nv} wo={wo} wi={wi}");
             checked += 1;
+            worst = worst.max((got / truth - 1.0).abs());
         }
     }
     assert!(checked > 100_000, "only {checked} pairs were near a lobe");
+    println!("worst relative error {worst:.2e} over {checked} pairs");
 }
