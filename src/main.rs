@@ -34,10 +34,10 @@ enum BrdfCommand {
         #[command(flatten)]
         material: MaterialArgs,
         /// Polar angles of the view direction from the normal, degrees in [0, 90).
-        #[arg(long, value_delimiter = ',', default_values_t = [0.0, 30.0, 60.0, 80.0, 89.0])]
+        #[arg(long, value_delimiter = ',', default_values_t = [0.0, 30.0, 60.0, 80.0, 89.0], allow_negative_numbers = true)]
         theta: Vec<f64>,
         /// Azimuths of the view direction measured from the tangent u, degrees.
-        #[arg(long, value_delimiter = ',', default_values_t = [0.0, 90.0])]
+        #[arg(long, value_delimiter = ',', default_values_t = [0.0, 90.0], allow_negative_numbers = true)]
         phi: Vec<f64>,
     },
     /// Draw the lobe (f·cos θi in and across the plane of incidence) into a PNG.
@@ -45,10 +45,10 @@ enum BrdfCommand {
         #[command(flatten)]
         material: MaterialArgs,
         /// Polar angle of the view direction, degrees in [0, 90).
-        #[arg(long, default_value_t = 45.0)]
+        #[arg(long, default_value_t = 45.0, allow_negative_numbers = true)]
         theta: f64,
         /// Azimuth of the view direction from u, degrees.
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         phi: f64,
         /// The PNG to write.
         #[arg(short, long)]
@@ -60,16 +60,16 @@ enum BrdfCommand {
 #[derive(Args)]
 struct MaterialArgs {
     /// Specular reflectance at normal incidence, in [0, 1].
-    #[arg(long, value_parser = parse_rgb)]
+    #[arg(long, value_parser = parse_rgb, allow_negative_numbers = true)]
     rs: Vec3,
     /// Diffuse reflectance of the substrate, in [0, 1]; 0 for a metal.
-    #[arg(long, value_parser = parse_rgb, default_value = "0")]
+    #[arg(long, value_parser = parse_rgb, default_value = "0", allow_negative_numbers = true)]
     rd: Vec3,
     /// Exponent along the tangent u, >= 0.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     nu: f32,
     /// Exponent along v, >= 0.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     nv: f32,
 }
 

@@ -1,0 +1,75 @@
+//! The `lobe` command line as a user meets it: output formats, errors, exit codes.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn lobe(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lobe")).args(args).output().expect("lobe runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("lobe-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn albedo_prints_the_documented_csv() {
+    let o = lobe(&["brdf", "albedo", "--rs", "0.05", "--rd", "0.8,0.1,0.1", "--nu", "400", "--nv", "400", "--theta", "0,60", "--phi", "0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "theta_deg,phi_deg,r,g,b");
+    assert_eq!(lines.len(), 3);
+    let row: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(&row[..2], &[0.0, 0.0]);
+    // A red substrate: r well above g = b, all below 1.
+    assert!(row[2] > row[3] + 0.3 && (row[3] - row[4]).abs() < 1e-9 && row[2] < 1.0, "{row:?}");
+}
+
+#[test]
+fn bad_parameters_are_named_with_the_value_and_what_was_expected() {
+    let cases: [(&[&str], &str); 5] = [
+        (&["--rs", "0.5", "--nu", "-1", "--nv", "1"], "nu = -1: expected a finite exponent >= 0"),
+        (&["--rs", "1.5", "--nu", "1", "--nv", "1"], "rs = [1.5, 1.5, 1.5]: expected a finite reflectance in [0, 1]"),
+        (&["--rs", "0.5", "--rd", "NaN", "--nu", "1", "--nv", "1"], "rd = [NaN, NaN, NaN]"),
+        (&["--rs", "0.5", "--nu", "1", "--nv", "1", "--theta", "90"], "--theta 90: expected an angle in [0, 90) degrees"),
+        (&["--rs", "0.5,0.5", "--nu", "1", "--nv", "1"], "expected one number or three separated by commas"),
+    ];
+    for (args, message) in cases {
+        let o = lobe(&[&["brdf", "albedo"], args].concat());
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+        assert!(o.stdout.is_empty(), "no half output for {args:?}");
+    }
+}
+
+#[test]
+fn plot_writes_a_png_and_nothing_else() {
+    let dir = scratch("plot");
+    let png = dir.join("lobe.png");
+    let o = lobe(&["brdf", "plot", "--rs", "0.9", "--nu", "10", "--nv", "100", "--theta", "60", "-o", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let image = image::open(&png).expect("a readable PNG").to_rgb8();
+    assert_eq!(image.dimensions(), (1100, 560));
+    // The lobe is drawn in red: some pixels are strongly red.
+    assert!(image.pixels().filter(|p| p[0] > 200 && p[1] < 80 && p[2] < 80).count() > 500);
+    let entries: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(entries, [std::ffi::OsString::from("lobe.png")], "no temporary file is left behind");
+}
+
+#[test]
+fn plot_into_a_missing_directory_fails_cleanly() {
+    let dir = scratch("missing");
+    let png = dir.join("no/such/dir/lobe.png");
+    let o = lobe(&["brdf", "plot", "--rs", "0.9", "--nu", "10", "--nv", "100", "-o", png.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("cannot write") && stderr(&o).contains("lobe.png"), "{}", stderr(&o));
+    assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "nothing written");
+}
