@@ -1,12 +1,23 @@
 //! lobe: a Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
 //!
-//! Modules follow the data flow. So far: the BRDF ([`brdf`]) with its warps ([`sampling`]),
-//! the deterministic quadrature that measures it ([`quadrature`], [`albedo`]) and a picture
-//! of its lobe ([`plot`]).
+//! Modules follow the data flow: [`scene`] (files, OBJ/MTL) → [`geometry`] and [`accel`]
+//! (primitives in one BVH) → [`shading`] (frames) → [`integrator`] (paths, using [`brdf`],
+//! [`lights`], [`sampling`]) → [`render`] (tiles, passes) → [`film`] → [`output`] (EXR, PNG).
+//! Beside them: [`quadrature`] and [`albedo`], the deterministic reference every BRDF and
+//! furnace test compares against, and [`plot`], a picture of a lobe.
 
+pub mod accel;
 pub mod albedo;
 pub mod brdf;
+pub mod distribution;
+pub mod film;
+pub mod geometry;
+pub mod integrator;
+pub mod lights;
 pub mod output;
 pub mod plot;
 pub mod quadrature;
+pub mod render;
 pub mod sampling;
+pub mod scene;
+pub mod shading;

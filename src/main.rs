@@ -6,12 +6,15 @@ use glam::Vec3;
 use lobe::albedo::{direction_from_degrees, directional_albedo};
 use lobe::brdf::{AshikhminShirley, Material};
 use lobe::plot::{LobePlot, plot_lobe};
+use lobe::scene::{self, Scene};
+use lobe::{output, render};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// A Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
 ///
-/// Scene rendering is not there yet; `lobe brdf` measures and draws the BRDF.
+/// `lobe render` turns a scene file (TOML) or an OBJ into an EXR; `lobe brdf` measures and
+/// draws the BRDF.
 #[derive(Parser)]
 #[command(name = "lobe", version, about)]
 struct Cli {
@@ -21,9 +24,74 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Render a scene file (.toml) or a mesh (.obj, with a default camera and light) to EXR.
+    Render(RenderArgs),
     /// Measure or draw an Ashikhmin–Shirley BRDF.
     #[command(subcommand)]
     Brdf(BrdfCommand),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The scene: a TOML scene file, or an OBJ file.
+    scene: PathBuf,
+    /// The EXR to write (float32 linear RGB); default: the scene's name with .exr, here.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Also write an 8-bit sRGB PNG preview.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Exposure of the PNG preview, in stops.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+    /// Extra EXR layers, comma-separated: variance, albedo, normal, depth.
+    #[arg(long, value_delimiter = ',')]
+    layers: Vec<Layer>,
+    /// Samples per pixel (overrides render.spp).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Film width in pixels (overrides film.width).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Film height in pixels (overrides film.height).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Surface interactions per path, 1 = direct lighting only (overrides render.max_bounces).
+    #[arg(long)]
+    max_bounces: Option<u32>,
+    /// BRDF sampling strategy (overrides render.sampling).
+    #[arg(long)]
+    sampling: Option<SamplingArg>,
+    /// Random seed (overrides render.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads; default: one per core. The image is identical for any count.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Stop after this many seconds, at a sample boundary, and write what is done.
+    #[arg(long)]
+    time_limit: Option<f64>,
+    /// Override any scene key: -D render.spp=16 -D materials.polished.nu=1000.
+    #[arg(short = 'D', value_name = "KEY=VALUE")]
+    define: Vec<String>,
+    /// Write the run's statistics as JSON.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Layer {
+    Variance,
+    Albedo,
+    Normal,
+    Depth,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SamplingArg {
+    Mis,
+    Lobe,
+    Cosine,
 }
 
 #[derive(Subcommand)]
@@ -104,8 +172,105 @@ fn view_direction(theta: f64, phi: f64) -> Result<Vec3> {
     Ok(direction_from_degrees(theta, phi))
 }
 
+fn render(args: RenderArgs) -> Result<()> {
+    let mut overrides = Vec::new();
+    for d in &args.define {
+        overrides.push(scene::parse_override(d)?);
+    }
+    let flag = |key: &str, value: toml::Value| (key.split('.').map(str::to_owned).collect::<Vec<_>>(), value);
+    let int = |v: u32| toml::Value::Integer(v as i64);
+    overrides.extend(args.spp.map(|v| flag("render.spp", int(v))));
+    overrides.extend(args.width.map(|v| flag("film.width", int(v))));
+    overrides.extend(args.height.map(|v| flag("film.height", int(v))));
+    overrides.extend(args.max_bounces.map(|v| flag("render.max_bounces", int(v))));
+    overrides.extend(args.seed.map(|v| flag("render.seed", toml::Value::Integer(v as i64))));
+    overrides.extend(args.sampling.map(|v| {
+        let name = match v {
+            SamplingArg::Mis => "mis",
+            SamplingArg::Lobe => "lobe",
+            SamplingArg::Cosine => "cosine",
+        };
+        flag("render.sampling", toml::Value::String(name.into()))
+    }));
+    let time_limit = match args.time_limit {
+        Some(t) if !(t > 0.0 && t.is_finite()) => bail!("--time-limit {t}: expected a positive number of seconds"),
+        t => t.map(std::time::Duration::from_secs_f64),
+    };
+    if args.threads == Some(0) {
+        bail!("--threads 0: expected at least 1");
+    }
+    let output = args.output.clone().unwrap_or_else(|| {
+        PathBuf::from(args.scene.file_stem().unwrap_or_default()).with_extension("exr")
+    });
+    for path in [Some(&output), args.png.as_ref(), args.stats.as_ref()].into_iter().flatten() {
+        output::check_writable(path)?;
+    }
+    let scene = Scene::load(&args.scene, &overrides)?;
+    for w in &scene.warnings {
+        eprintln!("lobe: warning: {w}");
+    }
+    let s = scene.settings;
+    let bar = indicatif::ProgressBar::new(s.width as u64 * s.height as u64 * s.spp as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {percent}% {elapsed_precise} eta {eta}").expect("a valid template"),
+    );
+    let rendered = render::render(&scene, render::Options { threads: args.threads, time_limit }, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    let film = &rendered.film;
+    let layers = output::Layers {
+        variance: args.layers.iter().any(|l| matches!(l, Layer::Variance)),
+        albedo: args.layers.iter().any(|l| matches!(l, Layer::Albedo)),
+        normal: args.layers.iter().any(|l| matches!(l, Layer::Normal)),
+        depth: args.layers.iter().any(|l| matches!(l, Layer::Depth)),
+    };
+    output::write_exr(&output, film, layers)?;
+    if let Some(png) = &args.png {
+        output::write_png(png, film.width, film.height, &film.mean(), args.exposure)?;
+    }
+    let samples = film.width as f64 * film.height as f64 * film.spp as f64;
+    let stats = serde_json::json!({
+        "width": film.width,
+        "height": film.height,
+        "spp": film.spp,
+        "render_seconds": rendered.seconds,
+        "build_seconds": scene.accel.build_seconds,
+        "samples_per_second": samples / rendered.seconds,
+        "rays": film.rays,
+        "rays_per_second": film.rays as f64 / rendered.seconds,
+        "primitives": scene.accel.primitives.len(),
+        "triangles": scene.triangles,
+        "memory_bytes": scene.memory_bytes(),
+        "nonfinite_samples": film.nonfinite,
+    });
+    if let Some(path) = &args.stats {
+        output::write_atomically(path, |tmp| {
+            std::fs::write(tmp, serde_json::to_string_pretty(&stats)? + "\n").with_context(|| format!("cannot write {}", path.display()))
+        })?;
+    }
+    eprintln!(
+        "{}×{} at {} spp in {:.2} s: {:.2} M samples/s, {:.2} Mrays/s; BVH {:.3} s over {} primitives ({} triangles); {:.1} MiB; {} non-finite samples dropped; wrote {}",
+        film.width,
+        film.height,
+        film.spp,
+        rendered.seconds,
+        samples / rendered.seconds / 1e6,
+        film.rays as f64 / rendered.seconds / 1e6,
+        scene.accel.build_seconds,
+        scene.accel.primitives.len(),
+        scene.triangles,
+        scene.memory_bytes() as f64 / (1 << 20) as f64,
+        film.nonfinite,
+        output.display()
+    );
+    if rendered.stopped_early {
+        bail!("the time limit stopped the render at {} of {} spp; the image so far is in {}", film.spp, s.spp, output.display());
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Render(args) => render(args),
         Command::Brdf(BrdfCommand::Albedo { material, theta, phi }) => {
             let m = material.material()?;
             let views: Vec<(f64, f64, Vec3)> = theta

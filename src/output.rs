@@ -20,3 +20,93 @@ fn temporary_path(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.partial", std::process::id()))
 }
+
+/// Which extra layers an EXR carries beside the RGB image.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Layers {
+    pub variance: bool,
+    pub albedo: bool,
+    pub normal: bool,
+    pub depth: bool,
+}
+
+/// Writes the film as a float32 linear-RGB EXR (channels R, G, B) with the chosen layers as
+/// `variance.{R,G,B}`, `albedo.{R,G,B}`, `normal.{X,Y,Z}`, `depth.Z`, and the sample count in
+/// the header attribute `spp`. Written atomically.
+pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers) -> Result<()> {
+    use exr::prelude::*;
+    let rgb = |name: [&str; 3], v: Vec<glam::Vec3>| -> [AnyChannel<FlatSamples>; 3] {
+        [0, 1, 2].map(|c| AnyChannel::new(name[c], FlatSamples::F32(v.iter().map(|p| p[c]).collect())))
+    };
+    let mut channels: Vec<AnyChannel<FlatSamples>> = rgb(["R", "G", "B"], film.mean()).into();
+    if layers.variance {
+        channels.extend(rgb(["variance.R", "variance.G", "variance.B"], film.variance()));
+    }
+    if layers.albedo {
+        channels.extend(rgb(["albedo.R", "albedo.G", "albedo.B"], film.albedo()));
+    }
+    if layers.normal {
+        channels.extend(rgb(["normal.X", "normal.Y", "normal.Z"], film.normal()));
+    }
+    if layers.depth {
+        channels.push(AnyChannel::new("depth.Z", FlatSamples::F32(film.depth())));
+    }
+    let mut attributes = LayerAttributes::named("lobe");
+    attributes.other.insert(Text::from("spp"), AttributeValue::I32(film.spp as i32));
+    let size = (film.width as usize, film.height as usize);
+    let layer = Layer::new(size, attributes, Encoding::FAST_LOSSLESS, AnyChannels::sort(SmallVec::from_vec(channels)));
+    write_atomically(path, |tmp| {
+        Image::from_layer(layer).write().to_file(tmp).with_context(|| format!("cannot write {}", path.display()))
+    })
+}
+
+/// Reads the first RGB(A) layer of an EXR: (width, height, pixels row-major from the top).
+pub fn read_exr_rgb(path: &Path) -> Result<(usize, usize, Vec<glam::Vec3>)> {
+    let image = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |res, _| (res.width(), res.height(), vec![glam::Vec3::ZERO; res.width() * res.height()]),
+        |(w, _, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = glam::Vec3::new(r, g, b),
+    )
+    .map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
+    Ok(image.layer_data.channel_data.pixels)
+}
+
+/// A lat-long environment map from an EXR, scaled by `scale`.
+pub fn read_environment(path: &Path, scale: glam::Vec3) -> Result<crate::lights::Environment> {
+    let (w, h, texels) = read_exr_rgb(path)?;
+    if let Some(i) = texels.iter().position(|t| !t.is_finite() || t.min_element() < 0.0) {
+        anyhow::bail!("{}: texel ({}, {}) = {}: expected finite radiance >= 0", path.display(), i % w, i / w, texels[i]);
+    }
+    Ok(crate::lights::Environment::map(w, h, texels, scale))
+}
+
+/// An 8-bit sRGB preview: each value times 2^exposure, clamped, sRGB-encoded.
+pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[glam::Vec3], exposure: f32) -> Result<()> {
+    let gain = exposure.exp2();
+    let encode = |v: f32| {
+        let v = (v * gain).clamp(0.0, 1.0);
+        let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+        (s * 255.0 + 0.5) as u8
+    };
+    let bytes: Vec<u8> = pixels.iter().flat_map(|p| [encode(p.x), encode(p.y), encode(p.z)]).collect();
+    write_atomically(path, |tmp| {
+        image::save_buffer_with_format(tmp, &bytes, width, height, image::ColorType::Rgb8, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", path.display()))
+    })
+}
+
+/// Fails unless a file can be created at `path`: checked before a render starts, so that
+/// hours of work are not lost to a typo.
+pub fn check_writable(path: &Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        anyhow::bail!("cannot write {}: the directory {} does not exist", path.display(), dir.display());
+    }
+    let probe = temporary_path(path);
+    std::fs::File::create(&probe).with_context(|| format!("cannot write {}: {} is not writable", path.display(), dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}

@@ -1,0 +1,154 @@
+//! Unidirectional path tracing with next-event estimation, the whole integrator in one loop.
+//!
+//! At each surface interaction: add what the ray hit emits (weighted by the power heuristic
+//! against light sampling when a BRDF sample found it); sample one light by power and trace a
+//! shadow ray (weighted against BRDF sampling); sample the BRDF with the scene's strategy
+//! (`mis`, `lobe` or `cosine`, the BRDF module's one-sample mixture) for the next direction;
+//! Russian roulette from the `RR_DEPTH`-th interaction on. `max_bounces` counts surface
+//! interactions: 1 is direct lighting only.
+
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
+use rand::Rng;
+use rand_pcg::Pcg32;
+
+/// Interactions before Russian roulette may end a path (pbrt-v4 uses the same depth).
+pub const RR_DEPTH: u32 = 3;
+
+/// Random numbers for one sample of one pixel, seeded from (seed, pixel, sample index) alone,
+/// so an image does not depend on threads or tile order.
+///
+/// The whole triple is hashed into PCG's state. (Using the sample index as PCG's stream
+/// instead is a trap: streams started from one state differ by a small increment, so their
+/// first outputs are nearly equal — every sample of a pixel then landed on almost the same
+/// film position, which the furnace test caught at the sphere's silhouette.)
+pub struct Sampler(Pcg32);
+
+impl Sampler {
+    pub fn new(seed: u64, pixel: u64, sample: u64) -> Self {
+        let state = splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample)));
+        Sampler(Pcg32::new(state, 0xa02b_dbf7_bb3c_0a7))
+    }
+    #[inline]
+    pub fn get1(&mut self) -> f32 {
+        self.0.random()
+    }
+    #[inline]
+    pub fn get2(&mut self) -> Vec2 {
+        Vec2::new(self.0.random(), self.0.random())
+    }
+}
+
+fn splitmix64(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`.
+#[inline]
+pub fn power_heuristic(a: f32, b: f32) -> f32 {
+    if a.is_infinite() {
+        return 1.0;
+    }
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
+}
+
+/// One camera path's radiance, and what its first hit saw (for the AOV layers).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PathSample {
+    pub radiance: Vec3,
+    pub albedo: Vec3,
+    pub normal: Vec3,
+    pub depth: f32,
+    pub rays: u32,
+}
+
+fn reflectance(m: &crate::brdf::Material) -> Vec3 {
+    match m {
+        crate::brdf::Material::AshikhminShirley(a) => a.rs() + (Vec3::ONE - a.rs()) * a.rd(),
+        crate::brdf::Material::Lambert(l) => l.rd(),
+    }
+}
+
+/// Traces one path from `o` along the unit `d`.
+pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
+    let settings = &scene.settings;
+    let primitives = &scene.accel.primitives;
+    let lights = &scene.lights;
+    let mut out = PathSample::default();
+    let mut l = Vec3::ZERO;
+    let mut beta = Vec3::ONE;
+    // The density with which the last BRDF sample chose `d`, and where it left from.
+    let (mut brdf_pdf, mut from) = (0.0f32, o);
+    let mut depth = 0;
+    loop {
+        // Trace.
+        out.rays += 1;
+        let Some(isect) = scene.accel.intersect(o, d, f32::INFINITY) else {
+            if let Some(env) = &lights.environment {
+                let w = if depth == 0 { 1.0 } else { power_heuristic(brdf_pdf, lights.pdf_environment(d)) };
+                l += beta * env.radiance(d) * w;
+            }
+            break;
+        };
+        let hit = primitives[isect.primitive as usize].hit(o, d, isect.t);
+        // Emit.
+        let le = lights.emitted(isect.primitive, hit.ng, d);
+        if le != Vec3::ZERO {
+            let w = if depth == 0 { 1.0 } else { power_heuristic(brdf_pdf, lights.pdf_area(isect.primitive, from, hit.p, hit.ng, primitives)) };
+            l += beta * le * w;
+        }
+        if depth == settings.max_bounces {
+            break;
+        }
+        let sp = scene.shade(isect.primitive, hit, d);
+        if depth == 0 {
+            (out.albedo, out.normal, out.depth) = (reflectance(&sp.material), sp.frame.n, isect.t);
+        }
+        let wo = sp.frame.to_local(-d);
+        // Light sample.
+        if let Some(ls) = lights.sample(hit.p, sampler.get1(), sampler.get2(), primitives) {
+            if ls.wi.dot(sp.ng) > 0.0 {
+                let wi = sp.frame.to_local(ls.wi);
+                let e = sp.material.eval(wo, wi, settings.sampling);
+                if e.f != Vec3::ZERO {
+                    out.rays += 1;
+                    let tmax = if ls.distance.is_finite() { ls.distance * (1.0 - 1e-5) - ls.offset } else { f32::INFINITY };
+                    if !scene.accel.occluded(hit.spawn_origin(ls.wi), ls.wi, tmax) {
+                        l += beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
+                    }
+                }
+            }
+        }
+        // BRDF sample.
+        let Some(s) = sp.material.sample(wo, sampler.get1(), sampler.get2(), settings.sampling) else { break };
+        let wi = sp.frame.to_world(s.wi);
+        if wi.dot(sp.ng) <= 0.0 {
+            break;
+        }
+        // Throughput.
+        beta *= s.weight();
+        (brdf_pdf, from) = (s.pdf, hit.p);
+        (o, d) = (hit.spawn_origin(wi), wi);
+        depth += 1;
+        // Roulette.
+        if depth >= RR_DEPTH {
+            let q = beta.max_element().min(0.95);
+            if sampler.get1() >= q {
+                break;
+            }
+            beta /= q;
+        }
+    }
+    if let Some(c) = settings.clamp {
+        let y = crate::lights::luminance(l);
+        if y > c {
+            l *= c / y;
+        }
+    }
+    out.radiance = l;
+    out
+}

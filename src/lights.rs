@@ -1,0 +1,261 @@
+//! Emitters: one-sided area lights (scene quads and emissive OBJ triangles) and the
+//! environment (constant, or a lat-long map importance-sampled by radiance × sin θ).
+//! One light is picked per shading point in proportion to its power.
+
+use crate::distribution::{Distribution1D, Distribution2D};
+use crate::geometry::Primitive;
+use glam::{Vec2, Vec3};
+use std::f32::consts::{PI, TAU};
+
+pub fn luminance(c: Vec3) -> f32 {
+    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct AreaLight {
+    /// Index of the emitting primitive, in BVH order.
+    pub primitive: u32,
+    pub radiance: Vec3,
+}
+
+#[derive(Clone, Debug)]
+pub enum Environment {
+    Constant(Vec3),
+    /// Lat-long: column x ↦ φ = 2πx/width around +y starting at +x toward +z; row y ↦
+    /// θ = πy/height from +y. Texels are scaled by `scale`.
+    Map { width: usize, height: usize, texels: Vec<Vec3>, scale: Vec3, distribution: Distribution2D },
+}
+
+impl Environment {
+    pub fn map(width: usize, height: usize, texels: Vec<Vec3>, scale: Vec3) -> Self {
+        // Weight by sin θ so that the density in (x, y) maps to one in solid angle (pbrt's choice).
+        let weights: Vec<f32> = texels
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| luminance(t * scale).max(0.0) * (PI * ((i / width) as f32 + 0.5) / height as f32).sin())
+            .collect();
+        let distribution = Distribution2D::new(&weights, width);
+        Environment::Map { width, height, texels, scale, distribution }
+    }
+
+    /// Radiance arriving from direction `d` (unit, world space).
+    pub fn radiance(&self, d: Vec3) -> Vec3 {
+        match self {
+            Environment::Constant(l) => *l,
+            Environment::Map { width, height, texels, scale, .. } => {
+                let uv = direction_to_latlong(d);
+                let x = ((uv.x * *width as f32) as usize).min(width - 1);
+                let y = ((uv.y * *height as f32) as usize).min(height - 1);
+                texels[y * width + x] * *scale
+            }
+        }
+    }
+
+    /// The mean radiance over the sphere, for picking lights by power.
+    fn mean_radiance(&self) -> Vec3 {
+        match self {
+            Environment::Constant(l) => *l,
+            Environment::Map { width, height, texels, scale, .. } => {
+                let mut sum = Vec3::ZERO;
+                for (i, t) in texels.iter().enumerate() {
+                    let theta = PI * ((i / width) as f32 + 0.5) / *height as f32;
+                    sum += *t * theta.sin();
+                }
+                sum * *scale * (PI / (2.0 * (*width * *height) as f32))
+            }
+        }
+    }
+
+    /// A direction toward the environment and its solid-angle density.
+    pub fn sample(&self, u: Vec2) -> (Vec3, f32) {
+        match self {
+            Environment::Constant(_) => {
+                let z = 1.0 - 2.0 * u.y;
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                let phi = TAU * u.x;
+                (Vec3::new(r * phi.cos(), z, r * phi.sin()), 1.0 / (4.0 * PI))
+            }
+            Environment::Map { distribution, .. } => {
+                let (uv, pdf_uv) = distribution.sample(u);
+                let d = latlong_to_direction(uv);
+                let sin_theta = (PI * uv.y).sin();
+                let pdf = if sin_theta > 0.0 { pdf_uv / (2.0 * PI * PI * sin_theta) } else { 0.0 };
+                (d, pdf)
+            }
+        }
+    }
+
+    /// The density of `sample` at direction `d`.
+    pub fn pdf(&self, d: Vec3) -> f32 {
+        match self {
+            Environment::Constant(_) => 1.0 / (4.0 * PI),
+            Environment::Map { distribution, .. } => {
+                let uv = direction_to_latlong(d);
+                let sin_theta = (PI * uv.y).sin();
+                if sin_theta > 0.0 { distribution.pdf(uv) / (2.0 * PI * PI * sin_theta) } else { 0.0 }
+            }
+        }
+    }
+}
+
+pub fn direction_to_latlong(d: Vec3) -> Vec2 {
+    let phi = d.z.atan2(d.x).rem_euclid(TAU);
+    Vec2::new(phi / TAU, d.y.clamp(-1.0, 1.0).acos() / PI)
+}
+
+pub fn latlong_to_direction(uv: Vec2) -> Vec3 {
+    let (phi, theta) = (TAU * uv.x, PI * uv.y);
+    Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin())
+}
+
+/// A point drawn on a light, as seen from a shading point.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    pub wi: Vec3,
+    /// Distance to the point; infinite for the environment.
+    pub distance: f32,
+    pub radiance: Vec3,
+    /// Solid-angle density, including the probability of having picked this light.
+    pub pdf: f32,
+    /// The surface offset at the light's end of the shadow ray.
+    pub offset: f32,
+}
+
+pub struct Lights {
+    pub area: Vec<AreaLight>,
+    pub environment: Option<Environment>,
+    /// Over `area`, then the environment as the last entry when there is one.
+    pick: Option<Distribution1D>,
+    /// For each primitive in BVH order, its index in `area`, or u32::MAX.
+    light_of_primitive: Vec<u32>,
+}
+
+impl Lights {
+    /// `scene_radius` sizes the environment's power (π L̄ over a disc of that radius).
+    pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, primitives: &[Primitive], scene_radius: f32) -> Self {
+        let mut power: Vec<f32> =
+            area.iter().map(|l| PI * luminance(l.radiance) * primitives[l.primitive as usize].area()).collect();
+        if let Some(env) = &environment {
+            power.push(PI * luminance(env.mean_radiance()) * PI * scene_radius * scene_radius);
+        }
+        let pick = (!power.is_empty()).then(|| Distribution1D::new(power));
+        let mut light_of_primitive = vec![u32::MAX; primitives.len()];
+        for (i, l) in area.iter().enumerate() {
+            light_of_primitive[l.primitive as usize] = i as u32;
+        }
+        Self { area, environment, pick, light_of_primitive }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pick.is_none()
+    }
+
+    /// The emitted radiance leaving primitive `prim` toward `-d` at a point with geometric
+    /// normal `ng` (one-sided: only on the side ng faces).
+    pub fn emitted(&self, prim: u32, ng: Vec3, d: Vec3) -> Vec3 {
+        match self.light_of_primitive[prim as usize] {
+            u32::MAX => Vec3::ZERO,
+            i if ng.dot(d) < 0.0 => self.area[i as usize].radiance,
+            _ => Vec3::ZERO,
+        }
+    }
+
+    /// The density with which `sample` from `p` reaches point `q` (normal `ng`) on primitive `prim`.
+    pub fn pdf_area(&self, prim: u32, p: Vec3, q: Vec3, ng: Vec3, primitives: &[Primitive]) -> f32 {
+        let (Some(pick), i) = (&self.pick, self.light_of_primitive[prim as usize]) else { return 0.0 };
+        if i == u32::MAX {
+            return 0.0;
+        }
+        let to = q - p;
+        let d2 = to.length_squared();
+        let cos_l = ng.dot(-to).max(0.0) / d2.sqrt();
+        if cos_l <= 0.0 {
+            return 0.0;
+        }
+        pick.discrete_pdf(i as usize) * d2 / (cos_l * primitives[prim as usize].area())
+    }
+
+    /// The density with which `sample` picks the environment and direction `d`.
+    pub fn pdf_environment(&self, d: Vec3) -> f32 {
+        match (&self.pick, &self.environment) {
+            (Some(pick), Some(env)) => pick.discrete_pdf(pick.len() - 1) * env.pdf(d),
+            _ => 0.0,
+        }
+    }
+
+    /// Picks a light by power with `u_pick` and a point on it with `u`, as seen from `p`.
+    pub fn sample(&self, p: Vec3, u_pick: f32, u: Vec2, primitives: &[Primitive]) -> Option<LightSample> {
+        let pick = self.pick.as_ref()?;
+        let (i, _) = pick.sample_discrete(u_pick);
+        let pick_pdf = pick.discrete_pdf(i);
+        if i == self.area.len() {
+            let env = self.environment.as_ref()?;
+            let (wi, pdf) = env.sample(u);
+            return (pdf > 0.0).then(|| LightSample { wi, distance: f32::INFINITY, radiance: env.radiance(wi), pdf: pick_pdf * pdf, offset: 0.0 });
+        }
+        let light = self.area[i];
+        let prim = &primitives[light.primitive as usize];
+        let (q, ng, offset) = sample_area(prim, u)?;
+        let to = q - p;
+        let d2 = to.length_squared();
+        let distance = d2.sqrt();
+        let wi = to / distance;
+        let cos_l = -ng.dot(wi);
+        if cos_l <= 0.0 || d2 == 0.0 {
+            return None; // the back of a one-sided light
+        }
+        Some(LightSample { wi, distance, radiance: light.radiance, pdf: pick_pdf * d2 / (cos_l * prim.area()), offset })
+    }
+}
+
+/// A uniformly distributed point on an emitting primitive: position, unit normal, offset.
+fn sample_area(prim: &Primitive, u: Vec2) -> Option<(Vec3, Vec3, f32)> {
+    match *prim {
+        Primitive::Quad { corner, edge1, edge2 } => {
+            let q = corner + u.x * edge1 + u.y * edge2;
+            Some((q, edge1.cross(edge2).normalize(), 1.5e-5 * (corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element())))
+        }
+        Primitive::Triangle([a, b, c]) => {
+            // Uniform barycentrics by the square-root map.
+            let s = u.x.sqrt();
+            let (b1, b2) = (1.0 - s, u.y * s);
+            let q = a * (1.0 - b1 - b2) + b * b1 + c * b2;
+            Some((q, (b - a).cross(c - a).normalize(), 1.5e-5 * a.abs().max(b.abs()).max(c.abs()).max_element()))
+        }
+        Primitive::Sphere { .. } | Primitive::Cylinder { .. } => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn latlong_round_trips() {
+        for uv in [Vec2::new(0.1, 0.2), Vec2::new(0.75, 0.9), Vec2::new(0.5, 0.5)] {
+            assert!((direction_to_latlong(latlong_to_direction(uv)) - uv).length() < 1e-5);
+        }
+        assert!((latlong_to_direction(Vec2::new(0.3, 0.0)) - Vec3::Y).length() < 1e-6, "row 0 is up");
+    }
+
+    /// The map's sampling pdf integrates to 1 over the sphere and agrees with its samples.
+    #[test]
+    fn environment_map_pdf_is_a_density() {
+        let (w, h) = (16, 8);
+        let texels: Vec<Vec3> = (0..w * h).map(|i| Vec3::splat(1.0 + (i % 7) as f32)).collect();
+        let env = Environment::map(w, h, texels, Vec3::ONE);
+        let n = 400;
+        let mut total = 0.0f64;
+        for j in 0..n {
+            for i in 0..2 * n {
+                let uv = Vec2::new((i as f32 + 0.5) / (2 * n) as f32, (j as f32 + 0.5) / n as f32);
+                let d = latlong_to_direction(uv);
+                let domega = (2.0 * PI / (2 * n) as f32) * (PI / n as f32) * (PI * uv.y).sin();
+                total += (env.pdf(d) * domega) as f64;
+            }
+        }
+        assert!((total - 1.0).abs() < 1e-3, "{total}");
+        let (d, pdf) = env.sample(Vec2::new(0.37, 0.61));
+        assert!((pdf - env.pdf(d)).abs() < 1e-3 * pdf);
+    }
+}

@@ -1,0 +1,199 @@
+//! The scene file, as serde reads it: a published interface (README, "Scene files").
+//! Every table denies unknown keys; defaults are the documented ones.
+
+use crate::brdf::Sampling;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub camera: CameraDesc,
+    pub film: FilmDesc,
+    #[serde(default)]
+    pub render: RenderDesc,
+    pub environment: Option<EnvironmentDesc>,
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    #[serde(default)]
+    pub shapes: Vec<ShapeDesc>,
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    pub position: [f32; 3],
+    pub look_at: [f32; 3],
+    #[serde(default = "y_up")]
+    pub up: [f32; 3],
+    /// Full vertical field of view, degrees.
+    pub fov_y: f32,
+}
+
+fn y_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilmDesc {
+    pub width: u32,
+    pub height: u32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderDesc {
+    pub spp: u32,
+    pub max_bounces: u32,
+    pub sampling: SamplingDesc,
+    pub seed: u64,
+    /// Largest luminance a path sample may carry; none by default (clamping biases).
+    pub clamp: Option<f32>,
+}
+
+impl Default for RenderDesc {
+    fn default() -> Self {
+        Self { spp: 64, max_bounces: 8, sampling: SamplingDesc::Mis, seed: 0, clamp: None }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum SamplingDesc {
+    Mis,
+    Lobe,
+    Cosine,
+}
+
+impl From<SamplingDesc> for Sampling {
+    fn from(s: SamplingDesc) -> Self {
+        match s {
+            SamplingDesc::Mis => Sampling::Mis,
+            SamplingDesc::Lobe => Sampling::Lobe,
+            SamplingDesc::Cosine => Sampling::Cosine,
+        }
+    }
+}
+
+/// A colour: one number for grey or `[r, g, b]`.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum Rgb {
+    Grey(f32),
+    Rgb([f32; 3]),
+}
+
+impl Rgb {
+    pub fn to_vec3(self) -> glam::Vec3 {
+        match self {
+            Rgb::Grey(v) => glam::Vec3::splat(v),
+            Rgb::Rgb(v) => glam::Vec3::from_array(v),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    #[serde(default = "white")]
+    pub radiance: Rgb,
+    /// A lat-long EXR, relative to the scene file, scaled by `radiance`.
+    pub map: Option<PathBuf>,
+}
+
+fn white() -> Rgb {
+    Rgb::Grey(1.0)
+}
+
+fn black() -> Rgb {
+    Rgb::Grey(0.0)
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", deny_unknown_fields)]
+pub enum MaterialDesc {
+    #[serde(rename = "ashikhmin-shirley")]
+    AshikhminShirley {
+        rs: Rgb,
+        #[serde(default = "black")]
+        rd: Rgb,
+        nu: f32,
+        nv: f32,
+    },
+    #[serde(rename = "lambert")]
+    Lambert { rd: Rgb },
+}
+
+/// How the tangent u (which carries nu) is laid on a surface.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum TangentDesc {
+    Named(TangentName),
+    Around { around: [f32; 3] },
+    Along { along: [f32; 3] },
+}
+
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TangentName {
+    Uv,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ShapeDesc {
+    Sphere {
+        center: [f32; 3],
+        radius: f32,
+        material: String,
+        tangent: Option<TangentDesc>,
+        #[serde(default)]
+        tangent_rotation: f32,
+    },
+    Cylinder {
+        base: [f32; 3],
+        axis: [f32; 3],
+        radius: f32,
+        material: String,
+        tangent: Option<TangentDesc>,
+        #[serde(default)]
+        tangent_rotation: f32,
+    },
+    Quad {
+        corner: [f32; 3],
+        edge1: [f32; 3],
+        edge2: [f32; 3],
+        material: String,
+        tangent: Option<TangentDesc>,
+        #[serde(default)]
+        tangent_rotation: f32,
+    },
+    Mesh {
+        file: PathBuf,
+        material: Option<String>,
+        #[serde(default)]
+        translate: [f32; 3],
+        #[serde(default = "one")]
+        scale: f32,
+        #[serde(default)]
+        rotate_y: f32,
+        tangent: Option<TangentDesc>,
+        #[serde(default)]
+        tangent_rotation: f32,
+    },
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum LightDesc {
+    /// One-sided: emits toward edge1 × edge2.
+    Quad { corner: [f32; 3], edge1: [f32; 3], edge2: [f32; 3], radiance: Rgb },
+}

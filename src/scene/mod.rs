@@ -1,0 +1,400 @@
+//! Scenes: the file format (`file`), OBJ/MTL meshes (`obj`), and the loaded scene the
+//! integrator reads — camera, settings, materials, primitives in one BVH, lights.
+
+pub mod file;
+mod obj;
+
+use crate::accel::Accel;
+use crate::brdf::{AshikhminShirley, Lambert, Material, Sampling};
+use crate::geometry::Primitive;
+use crate::lights::{AreaLight, Environment, Lights};
+use anyhow::{Context, Result, anyhow, bail};
+use file::{CameraDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc, TangentDesc, TangentName};
+use glam::{Vec2, Vec3};
+use std::path::{Path, PathBuf};
+
+/// Largest film accepted: 2¹⁶ on a side and 2²⁸ pixels (the film then needs ~13 GiB).
+const MAX_SIDE: u32 = 1 << 16;
+const MAX_PIXELS: u64 = 1 << 28;
+
+/// A pinhole camera; pixel (0, 0) is the top-left.
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    pub position: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    tan_half_fov: f32,
+}
+
+impl Camera {
+    pub fn new(position: Vec3, look_at: Vec3, up: Vec3, fov_y_degrees: f32) -> Result<Self> {
+        if !(fov_y_degrees > 0.0 && fov_y_degrees < 180.0) {
+            bail!("camera.fov_y = {fov_y_degrees}: expected degrees in (0, 180)");
+        }
+        let forward = (look_at - position).try_normalize().ok_or_else(|| anyhow!("camera.look_at equals camera.position: expected a point to look at"))?;
+        let right = forward.cross(up).try_normalize().ok_or_else(|| anyhow!("camera.up = {up} is parallel to the view direction (or zero): expected an up vector across it"))?;
+        let tan_half_fov = (0.5 * fov_y_degrees.to_radians()).tan();
+        Ok(Self { position, forward, right, up: right.cross(forward), tan_half_fov })
+    }
+
+    /// The unit direction through film point `film` (pixels, from the top-left) of a
+    /// `width` × `height` film.
+    pub fn direction(&self, film: Vec2, width: u32, height: u32) -> Vec3 {
+        let aspect = width as f32 / height as f32;
+        let x = (2.0 * film.x / width as f32 - 1.0) * self.tan_half_fov * aspect;
+        let y = (1.0 - 2.0 * film.y / height as f32) * self.tan_half_fov;
+        (self.forward + x * self.right + y * self.up).normalize()
+    }
+}
+
+/// Render settings, from `[film]` and `[render]`, overridable on the command line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub max_bounces: u32,
+    pub sampling: Sampling,
+    pub seed: u64,
+    pub clamp: Option<f32>,
+}
+
+/// How the tangent u (which carries nu) is laid on a surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TangentRule {
+    /// u = normalize(axis × n): circles around the axis (spheres, cylinders by default).
+    Around(Vec3),
+    /// `dir` projected onto the tangent plane: a fixed brushing direction (quads by default).
+    Along(Vec3),
+    /// dP/du of the mesh's texture coordinates.
+    Uv,
+}
+
+/// What a group of primitives shares: its material, tangent rule, mesh and emission.
+#[derive(Clone, Debug)]
+pub struct Shape {
+    pub material: u32,
+    pub tangent: TangentRule,
+    /// (cos, sin) of the tangent's rotation about n.
+    pub rotation: Vec2,
+    pub mesh: Option<u32>,
+}
+
+/// Per-vertex shading data of a mesh; `normals` or `tangents` is empty when absent.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub triangles: Vec<[u32; 3]>,
+    pub normals: Vec<Vec3>,
+    pub tangents: Vec<Vec3>,
+}
+
+pub struct Scene {
+    pub camera: Camera,
+    pub settings: Settings,
+    pub materials: Vec<Material>,
+    pub shapes: Vec<Shape>,
+    pub meshes: Vec<Mesh>,
+    pub accel: Accel,
+    /// Per primitive in BVH order: its shape, and its triangle index within the shape's mesh.
+    pub primitive_shape: Vec<u32>,
+    pub primitive_local: Vec<u32>,
+    pub lights: Lights,
+    pub triangles: usize,
+    /// Warnings met while loading (skipped degenerate triangles, a missing MTL).
+    pub warnings: Vec<String>,
+}
+
+/// Collects primitives and their shapes before the BVH is built.
+#[derive(Default)]
+struct Builder {
+    materials: Vec<Material>,
+    shapes: Vec<Shape>,
+    meshes: Vec<Mesh>,
+    primitives: Vec<Primitive>,
+    primitive_shape: Vec<u32>,
+    primitive_local: Vec<u32>,
+    /// (primitive index before the BVH build, radiance)
+    emitters: Vec<(u32, Vec3)>,
+    warnings: Vec<String>,
+}
+
+impl Builder {
+    fn add(&mut self, prim: Primitive, shape: u32, local: u32) -> u32 {
+        self.primitives.push(prim);
+        self.primitive_shape.push(shape);
+        self.primitive_local.push(local);
+        (self.primitives.len() - 1) as u32
+    }
+
+    fn add_shape(&mut self, shape: Shape) -> u32 {
+        self.shapes.push(shape);
+        (self.shapes.len() - 1) as u32
+    }
+
+    fn add_material(&mut self, m: Material) -> u32 {
+        self.materials.push(m);
+        (self.materials.len() - 1) as u32
+    }
+
+    fn finish(self, camera: Camera, settings: Settings, environment: Option<Environment>) -> Scene {
+        let (accel, order) = Accel::build(&self.primitives);
+        let mut position = vec![0u32; order.len()];
+        for (bvh_index, &original) in order.iter().enumerate() {
+            position[original as usize] = bvh_index as u32;
+        }
+        let area = self.emitters.iter().map(|&(p, radiance)| AreaLight { primitive: position[p as usize], radiance }).collect();
+        let (lo, hi) = self.primitives.iter().map(Primitive::bounds).fold((Vec3::MAX, Vec3::MIN), |(a, b), (c, d)| (a.min(c), b.max(d)));
+        let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
+        let lights = Lights::new(area, environment, &accel.primitives, radius);
+        let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
+        Scene {
+            camera,
+            settings,
+            materials: self.materials,
+            shapes: self.shapes,
+            meshes: self.meshes,
+            primitive_shape: order.iter().map(|&i| self.primitive_shape[i as usize]).collect(),
+            primitive_local: order.iter().map(|&i| self.primitive_local[i as usize]).collect(),
+            accel,
+            lights,
+            triangles,
+            warnings: self.warnings,
+        }
+    }
+}
+
+fn vec3(v: [f32; 3], key: &str) -> Result<Vec3> {
+    let v = Vec3::from_array(v);
+    if v.is_finite() { Ok(v) } else { bail!("{key} = {v}: expected finite numbers") }
+}
+
+fn positive(v: f32, key: &str) -> Result<f32> {
+    if v.is_finite() && v > 0.0 { Ok(v) } else { bail!("{key} = {v}: expected a finite number > 0") }
+}
+
+fn radiance(v: file::Rgb, key: &str) -> Result<Vec3> {
+    let v = v.to_vec3();
+    if !v.is_finite() || v.min_element() < 0.0 {
+        bail!("{key} = {v}: expected finite radiance >= 0 per channel");
+    }
+    Ok(v)
+}
+
+/// Parses `-D key=value`: a dotted key path and a TOML value (a bare word is a string).
+pub fn parse_override(s: &str) -> Result<(Vec<String>, toml::Value)> {
+    let (key, value) = s.split_once('=').ok_or_else(|| anyhow!("-D {s}: expected key=value, e.g. render.spp=16"))?;
+    let path: Vec<String> = key.trim().split('.').map(str::to_owned).collect();
+    if path.iter().any(String::is_empty) {
+        bail!("-D {s}: expected a dotted key such as materials.polished.nu");
+    }
+    let text = value.trim();
+    let value = toml::from_str::<toml::Table>(&format!("v = {text}"))
+        .map(|mut t| t.remove("v").unwrap_or(toml::Value::String(text.to_owned())))
+        .unwrap_or_else(|_| toml::Value::String(text.to_owned()));
+    Ok((path, value))
+}
+
+fn apply_override(table: &mut toml::Table, path: &[String], value: toml::Value) -> Result<()> {
+    let (last, parents) = path.split_last().expect("non-empty key path");
+    let mut t = table;
+    for key in parents {
+        let entry = t.entry(key.clone()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry.as_table_mut().ok_or_else(|| anyhow!("-D {}: {key} is not a table", path.join(".")))?;
+    }
+    t.insert(last.clone(), value);
+    Ok(())
+}
+
+impl Scene {
+    /// Loads a scene file (TOML) or, for a path ending in `.obj`, a mesh with a default
+    /// camera and light. `overrides` are `-D` key paths applied to the file first.
+    pub fn load(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<Scene> {
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+            return obj::default_scene(path, overrides);
+        }
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        Self::parse(&text, path, overrides)
+    }
+
+    /// Loads a scene from the TOML `text` of the file at `path` (which names it in errors
+    /// and anchors relative mesh paths).
+    pub fn parse(text: &str, path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<Scene> {
+        let file: SceneFile = if overrides.is_empty() {
+            toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?
+        } else {
+            let mut table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            for (key, value) in overrides {
+                apply_override(&mut table, key, value.clone())?;
+            }
+            table.try_into().map_err(|e| anyhow!("{} (after -D overrides): {e}", path.display()))?
+        };
+        Self::from_file(file, path.parent().unwrap_or(Path::new("."))).with_context(|| format!("{}", path.display()))
+    }
+
+    fn from_file(file: SceneFile, dir: &Path) -> Result<Scene> {
+        let camera = camera(&file.camera)?;
+        let settings = settings(&file)?;
+        let mut b = Builder::default();
+        let mut names = std::collections::BTreeMap::new();
+        for (name, desc) in &file.materials {
+            let m = material(desc).with_context(|| format!("materials.{name}"))?;
+            names.insert(name.clone(), b.add_material(m));
+        }
+        let lookup = |name: &str, key: &str| {
+            names.get(name).copied().ok_or_else(|| {
+                let known: Vec<&str> = names.keys().map(String::as_str).collect();
+                anyhow!("{key}.material = \"{name}\": no such material (defined: {})", if known.is_empty() { "none".into() } else { known.join(", ") })
+            })
+        };
+        for (i, desc) in file.shapes.iter().enumerate() {
+            let key = format!("shapes[{i}]");
+            add_shape(&mut b, desc, dir, &key, &lookup).with_context(|| key.clone())?;
+        }
+        let black = b.add_material(Material::Lambert(Lambert::new(Vec3::ZERO)?));
+        for (i, LightDesc::Quad { corner, edge1, edge2, radiance: r }) in file.lights.iter().enumerate() {
+            let key = format!("lights[{i}]");
+            let prim = quad(*corner, *edge1, *edge2, &key)?;
+            let radiance = radiance(*r, &format!("{key}.radiance"))?;
+            if radiance == Vec3::ZERO {
+                bail!("{key}.radiance is zero: expected a light that emits");
+            }
+            let shape = b.add_shape(Shape { material: black, tangent: TangentRule::Along(Vec3::X), rotation: Vec2::X, mesh: None });
+            let p = b.add(prim, shape, 0);
+            b.emitters.push((p, radiance));
+        }
+        let environment = match &file.environment {
+            None => None,
+            Some(env) => {
+                let scale = radiance(env.radiance, "environment.radiance")?;
+                Some(match &env.map {
+                    None => Environment::Constant(scale),
+                    Some(map) => crate::output::read_environment(&dir.join(map), scale).context("environment.map")?,
+                })
+            }
+        };
+        Ok(b.finish(camera, settings, environment))
+    }
+
+    /// Bytes held by geometry, BVH and shading data.
+    pub fn memory_bytes(&self) -> usize {
+        self.accel.memory_bytes()
+            + 8 * self.primitive_shape.len()
+            + self.meshes.iter().map(|m| 12 * m.triangles.len() + 12 * (m.normals.len() + m.tangents.len())).sum::<usize>()
+    }
+}
+
+fn camera(c: &CameraDesc) -> Result<Camera> {
+    Camera::new(vec3(c.position, "camera.position")?, vec3(c.look_at, "camera.look_at")?, vec3(c.up, "camera.up")?, c.fov_y)
+}
+
+fn settings(file: &SceneFile) -> Result<Settings> {
+    let (w, h) = (file.film.width, file.film.height);
+    check_resolution(w, h)?;
+    let r = &file.render;
+    if r.spp == 0 {
+        bail!("render.spp = 0: expected at least 1 sample per pixel");
+    }
+    if r.max_bounces == 0 {
+        bail!("render.max_bounces = 0: expected at least 1 (1 = direct lighting only)");
+    }
+    if let Some(c) = r.clamp {
+        positive(c, "render.clamp")?;
+    }
+    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, sampling: r.sampling.into(), seed: r.seed, clamp: r.clamp })
+}
+
+/// Refuses a film before anything is allocated for it.
+pub fn check_resolution(w: u32, h: u32) -> Result<()> {
+    if w == 0 || h == 0 {
+        bail!("film is {w}×{h}: expected a width and height of at least 1");
+    }
+    if w > MAX_SIDE || h > MAX_SIDE || w as u64 * h as u64 > MAX_PIXELS {
+        bail!(
+            "film is {w}×{h}: too large (the film alone would need {:.1} GiB); expected at most {MAX_SIDE} a side and {MAX_PIXELS} pixels",
+            (w as f64 * h as f64 * crate::film::BYTES_PER_PIXEL as f64) / (1u64 << 30) as f64
+        );
+    }
+    Ok(())
+}
+
+fn material(desc: &MaterialDesc) -> Result<Material> {
+    Ok(match *desc {
+        MaterialDesc::AshikhminShirley { rs, rd, nu, nv } => Material::AshikhminShirley(AshikhminShirley::new(rs.to_vec3(), rd.to_vec3(), nu, nv)?),
+        MaterialDesc::Lambert { rd } => Material::Lambert(Lambert::new(rd.to_vec3())?),
+    })
+}
+
+fn quad(corner: [f32; 3], edge1: [f32; 3], edge2: [f32; 3], key: &str) -> Result<Primitive> {
+    let (corner, edge1, edge2) = (vec3(corner, &format!("{key}.corner"))?, vec3(edge1, &format!("{key}.edge1"))?, vec3(edge2, &format!("{key}.edge2"))?);
+    let area = edge1.cross(edge2).length();
+    if !(area > 0.0) {
+        bail!("{key}: edge1 = {edge1} and edge2 = {edge2} span no area: expected two non-parallel edges");
+    }
+    Ok(Primitive::Quad { corner, edge1, edge2 })
+}
+
+fn tangent_rule(desc: Option<TangentDesc>, default: TangentRule, key: &str) -> Result<TangentRule> {
+    Ok(match desc {
+        None => default,
+        Some(TangentDesc::Named(TangentName::Uv)) => TangentRule::Uv,
+        Some(TangentDesc::Around { around }) => {
+            TangentRule::Around(vec3(around, &format!("{key}.tangent.around"))?.try_normalize().ok_or_else(|| anyhow!("{key}.tangent.around is zero: expected an axis"))?)
+        }
+        Some(TangentDesc::Along { along }) => {
+            TangentRule::Along(vec3(along, &format!("{key}.tangent.along"))?.try_normalize().ok_or_else(|| anyhow!("{key}.tangent.along is zero: expected a direction"))?)
+        }
+    })
+}
+
+fn rotation(degrees: f32, key: &str) -> Result<Vec2> {
+    if !degrees.is_finite() {
+        bail!("{key}.tangent_rotation = {degrees}: expected finite degrees");
+    }
+    let (s, c) = degrees.to_radians().sin_cos();
+    Ok(Vec2::new(c, s))
+}
+
+fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, key: &str, lookup: &dyn Fn(&str, &str) -> Result<u32>) -> Result<()> {
+    match desc {
+        ShapeDesc::Sphere { center, radius, material, tangent, tangent_rotation } => {
+            let material = lookup(material, key)?;
+            let tangent = tangent_rule(*tangent, TangentRule::Around(Vec3::Y), key)?;
+            let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let prim = Primitive::Sphere { center: vec3(*center, &format!("{key}.center"))?, radius: positive(*radius, &format!("{key}.radius"))? };
+            b.add(prim, shape, 0);
+        }
+        ShapeDesc::Cylinder { base, axis, radius, material, tangent, tangent_rotation } => {
+            let material = lookup(material, key)?;
+            let axis = vec3(*axis, &format!("{key}.axis"))?;
+            let height = axis.length();
+            if !(height > 0.0) {
+                bail!("{key}.axis is zero: expected the vector from the bottom centre to the top centre");
+            }
+            let tangent = tangent_rule(*tangent, TangentRule::Around(axis / height), key)?;
+            let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let prim = Primitive::Cylinder { base: vec3(*base, &format!("{key}.base"))?, axis: axis / height, height, radius: positive(*radius, &format!("{key}.radius"))? };
+            b.add(prim, shape, 0);
+        }
+        ShapeDesc::Quad { corner, edge1, edge2, material, tangent, tangent_rotation } => {
+            let material = lookup(material, key)?;
+            let prim = quad(*corner, *edge1, *edge2, key)?;
+            let Primitive::Quad { edge1, .. } = prim else { unreachable!() };
+            let tangent = tangent_rule(*tangent, TangentRule::Along(edge1.normalize()), key)?;
+            let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            b.add(prim, shape, 0);
+        }
+        ShapeDesc::Mesh { file, material, translate, scale, rotate_y, tangent, tangent_rotation } => {
+            let material = material.as_deref().map(|m| lookup(m, key)).transpose()?;
+            let transform = obj::Transform {
+                translate: vec3(*translate, &format!("{key}.translate"))?,
+                scale: positive(*scale, &format!("{key}.scale"))?,
+                rotate_y: *rotate_y,
+            };
+            let path: PathBuf = dir.join(file);
+            let rule = tangent.map(|t| tangent_rule(Some(t), TangentRule::Uv, key)).transpose()?;
+            obj::load(b, &path, &transform, material, rule, rotation(*tangent_rotation, key)?)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,212 @@
+//! OBJ/MTL meshes through tobj (triangulated, single index).
+//!
+//! MTL keys: `Kd` → rd, `Ks` → rs, `Ns` → nu = nv; the extension keys `Nu` and `Nv` override
+//! either exponent; `anisor` (a fraction of a turn, as in the PBR extension of MTL) rotates the
+//! tangent; a non-zero `Ke` makes the triangles one-sided emitters. A material with `Ks` or `Ns`
+//! is Ashikhmin–Shirley, otherwise Lambert with `Kd`. A missing or unreadable MTL is a warning
+//! and the default material is used.
+
+use super::{Builder, Mesh, Shape, TangentRule};
+use crate::brdf::{AshikhminShirley, Lambert, Material};
+use crate::geometry::Primitive;
+use anyhow::{Context, Result, anyhow, bail};
+use glam::{Quat, Vec2, Vec3};
+use std::path::Path;
+
+pub struct Transform {
+    pub translate: Vec3,
+    pub scale: f32,
+    pub rotate_y: f32,
+}
+
+impl Transform {
+    fn rotation(&self) -> Quat {
+        Quat::from_rotation_y(self.rotate_y.to_radians())
+    }
+}
+
+fn read(path: &Path) -> Result<(Vec<tobj::Model>, Result<Vec<tobj::Material>, tobj::LoadError>)> {
+    if !path.is_file() {
+        bail!("{}: no such mesh file", path.display());
+    }
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true, ..Default::default() };
+    let (models, materials) = tobj::load_obj(path, &options).map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
+    if models.iter().all(|m| m.mesh.indices.is_empty()) {
+        bail!("{}: no faces: expected an OBJ with at least one triangle", path.display());
+    }
+    Ok((models, materials))
+}
+
+/// The default material of meshes without one: a grey, lightly polished dielectric.
+pub fn default_material() -> Material {
+    Material::AshikhminShirley(AshikhminShirley::new(Vec3::splat(0.04), Vec3::splat(0.6), 200.0, 200.0).expect("valid constants"))
+}
+
+fn mtl_material(m: &tobj::Material, mtl: &str) -> Result<(Material, Option<Vec3>, Option<f32>)> {
+    let key = |k: &str| format!("{mtl}: material `{}`: {k}", m.name);
+    let rgb = |v: Option<[f32; 3]>| v.map(Vec3::from_array);
+    let param = |name: &str| -> Result<Option<f32>> {
+        m.unknown_param.get(name).map(|v| v.trim().parse::<f32>().map_err(|_| anyhow!("{} = {v}: expected a number", key(name)))).transpose()
+    };
+    let rd = rgb(m.diffuse).unwrap_or(Vec3::splat(0.5));
+    let material = if m.specular.is_some() || m.shininess.is_some() {
+        let n = m.shininess.unwrap_or(0.0);
+        let (nu, nv) = (param("Nu")?.unwrap_or(n), param("Nv")?.unwrap_or(n));
+        let rs = rgb(m.specular).unwrap_or(Vec3::splat(0.04));
+        Material::AshikhminShirley(AshikhminShirley::new(rs, rd, nu, nv).map_err(|e| anyhow!("{}", key(&e.to_string())))?)
+    } else {
+        Material::Lambert(Lambert::new(rd).map_err(|e| anyhow!("{}", key(&e.to_string())))?)
+    };
+    let emission = m.unknown_param.get("Ke").map(|v| parse_rgb(v).ok_or_else(|| anyhow!("{} = {v}: expected three numbers", key("Ke")))).transpose()?;
+    let emission = emission.or(rgb(m.emissive)).filter(|e| *e != Vec3::ZERO);
+    if let Some(e) = emission {
+        if !e.is_finite() || e.min_element() < 0.0 {
+            bail!("{} = {e}: expected finite radiance >= 0", key("Ke"));
+        }
+    }
+    let rotation = param("anisor")?.map(|t| t * 360.0);
+    Ok((material, emission, rotation))
+}
+
+fn parse_rgb(s: &str) -> Option<Vec3> {
+    let v: Vec<f32> = s.split_whitespace().map(|x| x.parse().ok()).collect::<Option<_>>()?;
+    match v.as_slice() {
+        [g] => Some(Vec3::splat(*g)),
+        [r, g, b] => Some(Vec3::new(*r, *g, *b)),
+        _ => None,
+    }
+}
+
+/// Adds the meshes of `path` to the builder.
+pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, rule: Option<TangentRule>, rotation: Vec2) -> Result<()> {
+    let (models, mtl) = read(path)?;
+    let mtl_materials = match mtl {
+        Ok(m) => m,
+        Err(e) => {
+            if material.is_none() && models.iter().any(|m| m.mesh.material_id.is_some()) {
+                b.warnings.push(format!("{}: its MTL did not load ({e}); using the default material", path.display()));
+            }
+            Vec::new()
+        }
+    };
+    let mtl_name = path.with_extension("mtl").display().to_string();
+    let mut converted = Vec::with_capacity(mtl_materials.len());
+    for m in &mtl_materials {
+        let (mat, emission, rot) = mtl_material(m, &mtl_name)?;
+        converted.push((b.add_material(mat), emission, rot));
+    }
+    let default = b.add_material(default_material());
+    let q = t.rotation();
+    let mut skipped = 0usize;
+    for model in &models {
+        let mesh = &model.mesh;
+        let (mat, emission, rot) = match (material, mesh.material_id.and_then(|i| converted.get(i))) {
+            (Some(m), _) => (m, None, None),
+            (None, Some(&(m, e, r))) => (m, e, r),
+            (None, None) => (default, None, None),
+        };
+        let positions: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| q * (Vec3::new(p[0], p[1], p[2]) * t.scale) + t.translate).collect();
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            bail!("{}: object `{}`: vertex {} is not finite", path.display(), model.name, i + 1);
+        }
+        let mut normals: Vec<Vec3> = mesh.normals.chunks_exact(3).map(|n| (q * Vec3::new(n[0], n[1], n[2])).normalize_or_zero()).collect();
+        if normals.len() != positions.len() || normals.iter().any(|n| *n == Vec3::ZERO) {
+            normals.clear(); // flat shading
+        }
+        let uvs: Vec<Vec2> = mesh.texcoords.chunks_exact(2).map(|u| Vec2::new(u[0], u[1])).collect();
+        let has_uvs = uvs.len() == positions.len();
+        let mut tangents = vec![Vec3::ZERO; if has_uvs { positions.len() } else { 0 }];
+        let mut triangles = Vec::with_capacity(mesh.indices.len() / 3);
+        let shape_index = b.shapes.len() as u32;
+        let mesh_index = b.meshes.len() as u32;
+        for f in mesh.indices.chunks_exact(3) {
+            let idx = [f[0], f[1], f[2]];
+            let v = idx.map(|i| positions[i as usize]);
+            if !((v[1] - v[0]).cross(v[2] - v[0]).length_squared() > 0.0) {
+                skipped += 1;
+                continue;
+            }
+            if has_uvs {
+                // dP/du from the triangle's texture-coordinate deltas, summed per vertex.
+                let (du1, du2) = (uvs[idx[1] as usize] - uvs[idx[0] as usize], uvs[idx[2] as usize] - uvs[idx[0] as usize]);
+                let det = du1.x * du2.y - du1.y * du2.x;
+                if det != 0.0 {
+                    let dpdu = ((v[1] - v[0]) * du2.y - (v[2] - v[0]) * du1.y) / det;
+                    for &i in &idx {
+                        tangents[i as usize] += dpdu;
+                    }
+                }
+            }
+            let local = triangles.len() as u32;
+            triangles.push(idx);
+            let p = b.add(Primitive::Triangle(v), shape_index, local);
+            if let Some(e) = emission {
+                b.emitters.push((p, e));
+            }
+        }
+        let tangent = rule.unwrap_or(if has_uvs { TangentRule::Uv } else { TangentRule::Around(Vec3::Y) });
+        let rotation = rot.map_or(rotation, |deg| Vec2::new(deg.to_radians().cos(), deg.to_radians().sin()));
+        b.add_shape(Shape { material: mat, tangent, rotation, mesh: Some(mesh_index) });
+        b.meshes.push(Mesh { triangles, normals, tangents });
+    }
+    if skipped > 0 {
+        b.warnings.push(format!("{}: skipped {skipped} degenerate (zero-area) triangles", path.display()));
+    }
+    Ok(())
+}
+
+/// `lobe render model.obj`: the mesh framed by a camera on +z, slightly above, with a 35°
+/// field of view; one quad light of radiance 15 above and in front of it, facing it, as
+/// wide as the mesh's bounding sphere; an environment of 0.1.
+pub fn default_scene(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<super::Scene> {
+    let (models, _) = read(path)?;
+    let (mut lo, mut hi) = (Vec3::MAX, Vec3::MIN);
+    for p in models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3)) {
+        let p = Vec3::new(p[0], p[1], p[2]);
+        if p.is_finite() {
+            (lo, hi) = (lo.min(p), hi.max(p));
+        }
+    }
+    if !(lo.x <= hi.x) {
+        bail!("{}: no finite vertices", path.display());
+    }
+    let center = 0.5 * (lo + hi);
+    let radius = (0.5 * (hi - lo).length()).max(1e-6);
+    let fov = 35.0f32;
+    let eye = center + Vec3::new(0.0, 0.35, 1.0).normalize() * (1.15 * radius / (0.5 * fov.to_radians()).sin());
+    let light_center = center + Vec3::new(0.0, 2.0, 1.5) * radius;
+    let facing = (center - light_center).normalize();
+    let e1 = Vec3::X * radius;
+    let e2 = facing.cross(e1).normalize() * radius; // e1 × e2 points along `facing`
+    let corner = light_center - 0.5 * (e1 + e2);
+    let abs = std::fs::canonicalize(path).with_context(|| format!("cannot resolve {}", path.display()))?;
+    let text = format!(
+        r#"
+[camera]
+position = [{}, {}, {}]
+look_at = [{}, {}, {}]
+fov_y = {fov}
+[film]
+width = 512
+height = 512
+[environment]
+radiance = 0.1
+[[shapes]]
+type = "mesh"
+file = {:?}
+[[lights]]
+type = "quad"
+corner = [{}, {}, {}]
+edge1 = [{}, {}, {}]
+edge2 = [{}, {}, {}]
+radiance = 15.0
+"#,
+        eye.x, eye.y, eye.z, center.x, center.y, center.z, abs.display().to_string(), corner.x, corner.y, corner.z, e1.x, e1.y, e1.z, e2.x, e2.y, e2.z
+    );
+    let mut table: toml::Table = toml::from_str(&text).expect("the default scene is valid TOML");
+    for (key, value) in overrides {
+        super::apply_override(&mut table, key, value.clone())?;
+    }
+    let file: super::SceneFile = table.try_into().map_err(|e| anyhow!("{} (default scene after -D overrides): {e}", path.display()))?;
+    super::Scene::from_file(file, Path::new(".")).with_context(|| format!("{}", path.display()))
+}

@@ -1,0 +1,136 @@
+//! Direct lighting: a sphere under one quad light, `max_bounces = 1`, no environment. Each
+//! pixel's expectation is ∫_light f(wo, wi) cos θi L cos θl / d² dA, computed here by the
+//! library's adaptive cubature over the light (independent of light sampling and MIS) at
+//! 2×2 sub-pixel positions. Checked per pixel and over the image as in the furnace test.
+
+use super::{render_film, scene, z_threshold};
+use glam::{DVec2, DVec3, Vec2, Vec3};
+use lobe::geometry::Primitive;
+use lobe::quadrature::integrate_2d;
+use lobe::scene::Scene;
+
+const SIZE: u32 = 24;
+const SPP: u32 = 256;
+
+fn direct_scene(material: &str) -> String {
+    format!(
+        r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 32.0
+[film]
+width = {SIZE}
+height = {SIZE}
+[render]
+spp = {SPP}
+max_bounces = 1
+seed = 3
+[materials.m]
+{material}
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+[[lights]]
+type = "quad"
+corner = [-1.0, 2.5, 0.5]
+edge1 = [2.0, 0.0, 0.0]
+edge2 = [0.0, 0.5, 1.5]
+radiance = 5.0
+"#
+    )
+}
+
+/// The light's contribution at one camera ray, or None where the ray misses the sphere.
+fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
+    let o = s.camera.position;
+    let b = o.dot(d);
+    let disc = b * b - (o.length_squared() - 1.0);
+    if disc < 0.0 {
+        return None;
+    }
+    let p = o + (-b - disc.sqrt()) * d;
+    let prim = s.accel.primitives.iter().position(|p| matches!(p, Primitive::Sphere { .. })).unwrap() as u32;
+    let hit = s.accel.primitives[prim as usize].hit(o, d, (-b - disc.sqrt()) as f32);
+    let sp = s.shade(prim, hit, d);
+    let wo = sp.frame.to_local(-d);
+    let &Primitive::Quad { corner, edge1, edge2 } = s.accel.primitives.iter().find(|p| matches!(p, Primitive::Quad { .. })).unwrap() else { unreachable!() };
+    let n_light = edge1.cross(edge2);
+    let area = n_light.length() as f64;
+    let n_light = n_light.normalize();
+    let e = integrate_2d(
+        |st: DVec2| {
+            let q = corner + st.x as f32 * edge1 + st.y as f32 * edge2;
+            let to = q - p;
+            let d2 = to.length_squared();
+            let wi = to / d2.sqrt();
+            let cos_l = -n_light.dot(wi);
+            if cos_l <= 0.0 || wi.dot(sp.ng) <= 0.0 {
+                return DVec3::ZERO;
+            }
+            let wl = sp.frame.to_local(wi);
+            (sp.material.f(wo, wl) * (5.0 * wl.z.max(0.0) * cos_l / d2)).as_dvec3() * area
+        },
+        &[(DVec2::ZERO, DVec2::ONE)],
+        1e-5,
+        400,
+    );
+    Some(e.value.x)
+}
+
+fn covered(s: &Scene, x: u32, y: u32) -> bool {
+    (0..256).all(|k| {
+        let film = Vec2::new(x as f32 + ((k % 16) as f32 + 0.5) / 16.0, y as f32 + ((k / 16) as f32 + 0.5) / 16.0);
+        let d = s.camera.direction(film, SIZE, SIZE);
+        let o = s.camera.position;
+        o.dot(d).powi(2) - (o.length_squared() - 1.0) >= 0.0
+    })
+}
+
+fn check(material: &str) {
+    let s = scene(&direct_scene(material));
+    let film = render_film(&s, 2);
+    let (mean, variance) = (film.mean(), film.variance());
+    let z_max = z_threshold((SIZE * SIZE) as usize);
+    let (mut bias, mut var_sum, mut failed, mut lit) = (0.0, 0.0, 0, 0);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let i = (y * SIZE + x) as usize;
+            let subpixels: Vec<Option<f64>> = (0..4)
+                .map(|k| {
+                    let film = Vec2::new(x as f32 + 0.25 + 0.5 * (k % 2) as f32, y as f32 + 0.25 + 0.5 * (k / 2) as f32);
+                    radiance_at(&s, s.camera.direction(film, SIZE, SIZE))
+                })
+                .collect();
+            // Only pixels wholly on the sphere (all of 16×16 sub-pixel rays hit it): at the
+            // silhouette a 2×2 rule misjudges coverage.
+            let Some(values) = subpixels.into_iter().collect::<Option<Vec<f64>>>() else { continue };
+            if !covered(&s, x, y) {
+                continue;
+            }
+            let e = values.iter().sum::<f64>() / 4.0;
+            lit += (e > 0.0) as usize;
+            // Floor: the 2×2 rule's error on smooth shading (0.2 %), and 1e-4 absolute for
+            // terminator pixels, where the few samples that would see the light's sliver may
+            // all miss it and report zero variance.
+            let se = ((variance[i].x as f64) / SPP as f64).sqrt().max(2e-3 * e).max(1e-4);
+            let z = (mean[i].x as f64 - e) / se;
+            failed += (z.abs() > z_max) as usize;
+            bias += mean[i].x as f64 - e;
+            var_sum += variance[i].x as f64 / SPP as f64;
+        }
+    }
+    assert!(lit > 100, "{lit}");
+    assert_eq!(failed, 0, "{failed} pixels failed at |z| > {z_max:.2} ({material})");
+    let z_bias = bias / var_sum.sqrt();
+    assert!(z_bias.abs() < 4.0, "mean bias z = {z_bias:.2} ({material})");
+}
+
+#[test]
+fn direct_lighting_matches_a_quadrature_over_the_light() {
+    check("type = \"lambert\"\nrd = 0.8");
+    check("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 50.0\nnv = 50.0");
+    check("type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 20.0\nnv = 200.0");
+}

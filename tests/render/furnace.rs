@@ -1,0 +1,143 @@
+//! The white furnace: a sphere in a constant environment of 1 with one bounce. A convex
+//! object sees only the environment, so each pixel's expectation is the directional albedo
+//! of the material at that pixel's view direction — given independently by the quadrature
+//! of `lobe::albedo`. Checked per pixel (z-test with the render's own variance,
+//! Šidák-corrected over the pixels) and over the whole image (mean-bias z-score).
+
+use super::{render_film, scene, z_threshold};
+use glam::{Vec2, Vec3};
+use lobe::albedo::directional_albedo;
+use lobe::brdf::Material;
+
+const SIZE: u32 = 32;
+const SPP: u32 = 256;
+
+fn furnace_scene(material: &str, sampling: &str) -> String {
+    format!(
+        r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 32.0
+[film]
+width = {SIZE}
+height = {SIZE}
+[render]
+spp = {SPP}
+max_bounces = 1
+sampling = "{sampling}"
+seed = 7
+[environment]
+radiance = 1.0
+[materials.m]
+{material}
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+"#
+    )
+}
+
+/// The albedo at view angles 0..90° in 512 steps, for linear interpolation (isotropic lobes).
+fn albedo_table(m: &Material) -> Vec<f64> {
+    (0..=512).map(|i| directional_albedo(m, lobe::albedo::direction_from_degrees(90.0 * i as f64 / 512.0, 0.0)).value.x).collect()
+}
+
+fn interpolate(table: &[f64], cos_theta: f32) -> f64 {
+    let x = (cos_theta.clamp(0.0, 1.0).acos() as f64).to_degrees() / 90.0 * 512.0;
+    let i = (x as usize).min(511);
+    table[i] + (x - i as f64) * (table[i + 1] - table[i])
+}
+
+/// A pixel's expectation, the mean over 32×32 sub-pixel rays of the albedo where the ray
+/// hits the sphere and 1 (the environment) where it misses, and the fraction that hit.
+fn expected(scene: &lobe::scene::Scene, table: &[f64], x: u32, y: u32) -> (f64, f64) {
+    const N: u32 = 32;
+    let (mut sum, mut hits) = (0.0, 0);
+    for j in 0..N {
+        for i in 0..N {
+            let film = Vec2::new(x as f32 + (i as f32 + 0.5) / N as f32, y as f32 + (j as f32 + 0.5) / N as f32);
+            let d = scene.camera.direction(film, SIZE, SIZE);
+            let o = scene.camera.position;
+            let b = o.dot(d);
+            let disc = b * b - (o.length_squared() - 1.0);
+            sum += if disc < 0.0 {
+                1.0
+            } else {
+                hits += 1;
+                let n: Vec3 = (o + (-b - disc.sqrt()) * d).normalize();
+                interpolate(table, n.dot(-d))
+            };
+        }
+    }
+    let n = (N * N) as f64;
+    (sum / n, hits as f64 / n)
+}
+
+fn check(material: &str, sampling: &str) {
+    let s = scene(&furnace_scene(material, sampling));
+    let table = albedo_table(&s.materials[0]);
+    let film = render_film(&s, 2);
+    let (mean, variance) = (film.mean(), film.variance());
+    let z_max = z_threshold((SIZE * SIZE) as usize);
+    let (mut bias, mut var_sum, mut failed) = (0.0, 0.0, 0);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let i = (y * SIZE + x) as usize;
+            let (e, coverage) = expected(&s, &table, x, y);
+            bias += mean[i].x as f64 - e;
+            var_sum += variance[i].x as f64 / SPP as f64;
+            // Silhouette pixels join only the image-wide bias test: whether any of 256
+            // samples lands on a sliver of sphere is a rare event, and a pixel whose samples
+            // all missed reports zero variance.
+            if coverage > 0.0 && coverage < 1.0 {
+                continue;
+            }
+            // Floor on the standard error: the interpolated albedo table is good to ~1e-5,
+            // and a pixel of pure environment has zero variance.
+            let se = ((variance[i].x as f64) / SPP as f64).sqrt().max(1e-4);
+            let z = (mean[i].x as f64 - e) / se;
+            failed += (z.abs() > z_max) as usize;
+        }
+    }
+    assert_eq!(failed, 0, "{failed} pixels failed the z-test at |z| > {z_max:.2} ({material}, {sampling})");
+    let z_bias = bias / var_sum.sqrt();
+    assert!(z_bias.abs() < 4.0, "mean bias z = {z_bias:.2} ({material}, {sampling})");
+    assert_eq!(film.nonfinite, 0);
+}
+
+/// Each strategy where its variance is finite at 256 spp: cosine sampling of an n = 100 lobe
+/// seen near grazing has rare, huge weights (the failure issue 5 charts), so it is checked on
+/// a wider lobe.
+#[test]
+fn furnace_dielectrics() {
+    check("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 100.0\nnv = 100.0", "mis");
+    check("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 10.0\nnv = 10.0", "cosine");
+}
+
+#[test]
+fn furnace_metal_and_lambert() {
+    check("type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 1000.0\nnv = 1000.0", "lobe");
+    check("type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 1000.0\nnv = 1000.0", "mis");
+    check("type = \"lambert\"\nrd = 0.7", "mis");
+}
+
+/// A test that cannot fail is a defect: the same comparison rejects an albedo 2 % off.
+#[test]
+fn furnace_rejects_a_two_percent_bias() {
+    let s = scene(&furnace_scene("type = \"lambert\"\nrd = 0.7", "mis"));
+    let film = render_film(&s, 2);
+    let (mean, variance) = (film.mean(), film.variance());
+    let (mut bias, mut var_sum) = (0.0, 0.0);
+    let table = vec![0.7 * 1.02; 513];
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let i = (y * SIZE + x) as usize;
+            bias += mean[i].x as f64 - expected(&s, &table, x, y).0;
+            var_sum += variance[i].x as f64 / SPP as f64;
+        }
+    }
+    assert!((bias / var_sum.sqrt()).abs() > 4.0, "a 2 % bias went unseen: z = {}", bias / var_sum.sqrt());
+}

@@ -1,0 +1,102 @@
+//! Determinism and the loader's errors.
+
+use super::{render_film, scene};
+use lobe::scene::Scene;
+use std::path::Path;
+
+const SMALL: &str = r#"
+[camera]
+position = [0.0, 1.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 30.0
+[film]
+width = 40
+height = 30
+[render]
+spp = 8
+[environment]
+radiance = 0.2
+[materials.a]
+type = "ashikhmin-shirley"
+rs = 0.9
+nu = 10.0
+nv = 300.0
+[materials.b]
+type = "lambert"
+rd = [0.6, 0.5, 0.4]
+[[shapes]]
+type = "cylinder"
+base = [0.5, -1.0, 0.0]
+axis = [0.0, 2.0, 0.0]
+radius = 0.5
+material = "a"
+[[shapes]]
+type = "quad"
+corner = [-5.0, -1.0, -5.0]
+edge1 = [10.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, 10.0]
+material = "b"
+[[lights]]
+type = "quad"
+corner = [-1.0, 3.0, -1.0]
+edge1 = [0.0, 0.0, 2.0]
+edge2 = [2.0, 0.0, 0.0]
+radiance = 8.0
+"#;
+
+/// One thread and two give the same bits: randomness depends on (seed, pixel, sample) only.
+#[test]
+fn one_thread_and_two_give_identical_images() {
+    let s = scene(SMALL);
+    let (a, b) = (render_film(&s, 1), render_film(&s, 2));
+    assert_eq!(a.mean(), b.mean());
+    assert_eq!(a.variance(), b.variance());
+    assert!(a.mean().iter().all(|p| p.is_finite()));
+    assert!(a.mean().iter().any(|p| p.x > 0.01), "the scene is lit");
+}
+
+fn error_of(text: &str) -> String {
+    match Scene::parse(text, Path::new("bad.toml"), &[]) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => format!("{e:#}"),
+    }
+}
+
+/// Bad input names the file, the key and what was expected.
+#[test]
+fn bad_scenes_are_refused_with_the_key_and_what_was_expected() {
+    let cases: [(&str, &str, &str); 10] = [
+        ("fov_y = 30.0", "fov_y = 30.0\nfov = 3", "unknown field `fov`"),
+        ("rs = 0.9\nnu = 10.0", "rs = 0.9\nnu = -10.0", "materials.a: nu = -10: expected a finite exponent >= 0"),
+        ("rd = [0.6, 0.5, 0.4]", "rd = [0.6, 0.5, 1.4]", "materials.b: rd = [0.6, 0.5, 1.4]"),
+        ("material = \"a\"", "material = \"nope\"", "shapes[0].material = \"nope\": no such material (defined: a, b)"),
+        ("radiance = 8.0", "radiance = -8.0", "lights[0].radiance = [-8, -8, -8]: expected finite radiance >= 0"),
+        ("edge2 = [2.0, 0.0, 0.0]\nradiance", "edge2 = [0.0, 0.0, 4.0]\nradiance", "lights[0]: edge1 = [0, 0, 2] and edge2 = [0, 0, 4] span no area"),
+        ("fov_y = 30.0", "fov_y = 180.0", "camera.fov_y = 180: expected degrees in (0, 180)"),
+        ("look_at = [0.0, 0.0, 0.0]", "look_at = [0.0, 1.0, 5.0]", "camera.look_at equals camera.position"),
+        ("width = 40", "width = 0", "film is 0×30"),
+        ("width = 40\nheight = 30", "width = 65536\nheight = 65536", "too large"),
+    ];
+    for (from, to, message) in cases {
+        assert!(SMALL.contains(from), "{from}");
+        let e = error_of(&SMALL.replacen(from, to, 1));
+        assert!(e.contains("bad.toml") && e.contains(message), "expected `{message}` in: {e}");
+    }
+    let e = error_of("[camera\n");
+    assert!(e.contains("bad.toml") && e.contains("line 1"), "{e}");
+    let e = error_of(&SMALL.replacen("radius = 0.5", "radius = nan", 1));
+    assert!(e.contains("shapes[0].radius = NaN: expected a finite number > 0"), "{e}");
+    let e = error_of(&SMALL.replacen("[materials.b]", "[[shapes]]\ntype = \"mesh\"\nfile = \"missing.obj\"\n[materials.b]", 1));
+    assert!(e.contains("missing.obj: no such mesh file"), "{e}");
+}
+
+#[test]
+fn overrides_set_any_key() {
+    let o = [lobe::scene::parse_override("render.spp=3").unwrap(), lobe::scene::parse_override("materials.a.nu=77").unwrap()];
+    let s = Scene::parse(SMALL, Path::new("x.toml"), &o).unwrap();
+    assert_eq!(s.settings.spp, 3);
+    let lobe::brdf::Material::AshikhminShirley(a) = s.materials[0] else { panic!() };
+    assert_eq!(a.nu(), 77.0);
+    let e = Scene::parse(SMALL, Path::new("x.toml"), &[lobe::scene::parse_override("render.spp=many").unwrap()]).err().unwrap();
+    assert!(format!("{e:#}").contains("spp"), "{e:#}");
+}

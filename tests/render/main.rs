@@ -1,0 +1,27 @@
+//! The renderer against independent references: the furnace (albedo by quadrature), direct
+//! lighting (a quadrature over the light), determinism, and the scene loader's errors.
+
+mod direct;
+mod furnace;
+mod loading;
+mod policy;
+
+use lobe::film::Film;
+use lobe::render::{Options, render};
+use lobe::scene::Scene;
+use std::path::Path;
+
+pub fn scene(text: &str) -> Scene {
+    Scene::parse(text, Path::new("test.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+pub fn render_film(scene: &Scene, threads: usize) -> Film {
+    render(scene, Options { threads: Some(threads), time_limit: None }, &|_| ()).unwrap().film
+}
+
+/// The two-sided normal quantile for a Šidák-corrected α = 0.01 over `tests` tests.
+pub fn z_threshold(tests: usize) -> f64 {
+    use statrs::distribution::{ContinuousCDF, Normal};
+    let alpha = 1.0 - (1.0 - 0.01f64).powf(1.0 / tests as f64);
+    Normal::standard().inverse_cdf(1.0 - alpha / 2.0)
+}
