@@ -73,3 +73,76 @@ fn plot_into_a_missing_directory_fails_cleanly() {
     assert!(stderr(&o).contains("cannot write") && stderr(&o).contains("lobe.png"), "{}", stderr(&o));
     assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "nothing written");
 }
+
+const SCENE: &str = r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 30.0
+[film]
+width = 24
+height = 16
+[render]
+spp = 4
+[environment]
+radiance = 0.5
+[materials.m]
+type = "ashikhmin-shirley"
+rs = 0.9
+nu = 10.0
+nv = 100.0
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+"#;
+
+#[test]
+fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
+    let dir = scratch("render");
+    std::fs::write(dir.join("s.toml"), SCENE).unwrap();
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_owned();
+    let o = lobe(&["render", &p("s.toml"), "-o", &p("out.exr"), "--png", &p("out.png"), "--stats", &p("stats.json"), "--layers", "variance,albedo,normal,depth", "--spp", "6", "-D", "film.width=20"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("20×16 at 6 spp"), "{}", stderr(&o));
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).unwrap()).unwrap();
+    let mut keys: Vec<&str> = stats.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        ["build_seconds", "height", "memory_bytes", "nonfinite_samples", "primitives", "rays", "rays_per_second", "render_seconds", "samples_per_second", "spp", "triangles", "width"]
+    );
+    assert_eq!((stats["width"].as_u64(), stats["spp"].as_u64(), stats["nonfinite_samples"].as_u64()), (Some(20), Some(6), Some(0)));
+    let image = exr::prelude::read_all_flat_layers_from_file(dir.join("out.exr")).unwrap();
+    let layer = &image.layer_data[0];
+    let names: Vec<String> = layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+    for n in ["R", "G", "B", "variance.R", "albedo.G", "normal.Z", "depth.Z"] {
+        assert!(names.iter().any(|c| c == n), "{n} missing from {names:?}");
+    }
+    assert_eq!(layer.size.width(), 20);
+    assert_eq!(image::open(dir.join("out.png")).unwrap().width(), 20);
+}
+
+#[test]
+fn render_refuses_bad_input_before_writing_anything() {
+    let dir = scratch("render-bad");
+    std::fs::write(dir.join("s.toml"), SCENE.replace("nu = 10.0", "nu = -3.0")).unwrap();
+    std::fs::write(dir.join("ok.toml"), SCENE).unwrap();
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_owned();
+    let cases: [(Vec<String>, &str); 4] = [
+        (vec![p("s.toml"), "-o".into(), p("a.exr")], "materials.m: nu = -3: expected a finite exponent >= 0"),
+        (vec![p("ok.toml"), "-o".into(), p("no/such/dir/a.exr")], "does not exist"),
+        (vec![p("missing.toml"), "-o".into(), p("a.exr")], "cannot read"),
+        (vec![p("ok.toml"), "-o".into(), p("a.exr"), "-D".into(), "render.spp=0".into()], "render.spp = 0"),
+    ];
+    for (args, message) in cases {
+        let o = lobe(&[&["render"], &args.iter().map(String::as_str).collect::<Vec<_>>()[..]].concat());
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+    let mut left: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    left.sort();
+    assert_eq!(left, ["ok.toml", "s.toml"], "no output, no temporary file");
+}

@@ -100,3 +100,57 @@ fn overrides_set_any_key() {
     let e = Scene::parse(SMALL, Path::new("x.toml"), &[lobe::scene::parse_override("render.spp=many").unwrap()]).err().unwrap();
     assert!(format!("{e:#}").contains("spp"), "{e:#}");
 }
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("lobe-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// MTL keys map onto the model: Kd → rd, Ks → rs, Ns → nu = nv, Nu/Nv override, Ke emits.
+#[test]
+fn mtl_materials_and_emitters_load() {
+    let dir = temp_dir("mtl");
+    std::fs::write(dir.join("m.mtl"), "newmtl shiny\nKd 0.5 0.4 0.3\nKs 0.05 0.05 0.05\nNs 100\nNu 20\nanisor 0.25\nnewmtl lamp\nKd 0 0 0\nKe 4 4 4\n").unwrap();
+    std::fs::write(
+        dir.join("m.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 2 2 2\nusemtl shiny\nf 1 2 3\nf 1 2 7\nusemtl lamp\nf 4 5 6\nf 1 1 2\n",
+    )
+    .unwrap();
+    let text = SMALL.replacen("[materials.b]", "[[shapes]]\ntype = \"mesh\"\nfile = \"m.obj\"\n[materials.b]", 1);
+    let s = Scene::parse(&text, &dir.join("s.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let shiny = s.materials.iter().find_map(|m| match m {
+        lobe::brdf::Material::AshikhminShirley(a) if a.nu() == 20.0 => Some(*a),
+        _ => None,
+    });
+    let shiny = shiny.expect("the shiny MTL material");
+    assert_eq!((shiny.nu(), shiny.nv()), (20.0, 100.0));
+    assert_eq!(shiny.rd(), glam::Vec3::new(0.5, 0.4, 0.3));
+    assert_eq!(s.lights.area.len(), 2, "the scene's quad light and the one emissive triangle");
+    assert!(s.warnings.iter().any(|w| w.contains("skipped 1 degenerate")), "{:?}", s.warnings);
+    assert_eq!(s.triangles, 3);
+}
+
+/// A lat-long map of constant 0.5 scaled by 2 lights the scene as a constant environment of
+/// 1 does: the two image means agree within 4 combined standard errors.
+#[test]
+fn an_environment_map_matches_the_constant_it_equals() {
+    let dir = temp_dir("env");
+    let (w, h) = (32usize, 16usize);
+    exr::prelude::write_rgb_file(dir.join("half.exr"), w, h, |_, _| (0.5f32, 0.5f32, 0.5f32)).unwrap();
+    let base = SMALL.replace("radiance = 0.2", "radiance = 1.0");
+    let constant = Scene::parse(&base, &dir.join("a.toml"), &[]).unwrap();
+    let mapped = Scene::parse(&base.replace("radiance = 1.0\n[materials.a]", "radiance = 2.0\nmap = \"half.exr\"\n[materials.a]"), &dir.join("b.toml"), &[])
+        .unwrap_or_else(|e| panic!("{e:#}"));
+    let mean = |s: &Scene| {
+        let f = render_film(s, 2);
+        let n = f.mean().len() as f64;
+        let m = f.mean().iter().map(|p| p.x as f64).sum::<f64>() / n;
+        let var = f.variance().iter().map(|v| v.x as f64 / f.spp as f64).sum::<f64>() / (n * n);
+        (m, var)
+    };
+    let ((a, va), (b, vb)) = (mean(&constant), mean(&mapped));
+    assert!((a - b).abs() < 4.0 * (va + vb).sqrt(), "{a} vs {b} (σ = {})", (va + vb).sqrt());
+    assert!(a > 0.1);
+}
