@@ -45,7 +45,7 @@ impl Accel {
         if self.primitives.is_empty() {
             return None;
         }
-        let ray = Ray::new(o.into(), d.into(), 0.0, tmax);
+        let ray = obvhs_ray(o, d, tmax);
         let mut hit = RayHit::none();
         let found = self.bvh.ray_traverse(ray, &mut hit, |r, i| {
             self.primitives[i].intersect(r.origin.into(), r.direction.into(), r.tmin, r.tmax)
@@ -59,7 +59,7 @@ impl Accel {
         if self.primitives.is_empty() {
             return false;
         }
-        let ray = Ray::new(o.into(), d.into(), 0.0, tmax);
+        let ray = obvhs_ray(o, d, tmax);
         !self.bvh.ray_traverse_miss(ray, |r, i| {
             self.primitives[i].intersect(r.origin.into(), r.direction.into(), r.tmin, r.tmax)
         })
@@ -71,6 +71,13 @@ impl Accel {
             + std::mem::size_of_val(self.bvh.primitive_indices.as_slice())
             + self.primitives.len() * std::mem::size_of::<Primitive>()
     }
+}
+
+/// obvhs 0.4 picks each slab's near plane by `direction < 0` but inverts -0.0 to a huge
+/// *negative* number (`signum(-0.0) = -1`), so a ray with a -0.0 component (e.g. -Vec3::Z)
+/// missed everything. Adding +0.0 turns -0.0 into +0.0 and changes nothing else.
+fn obvhs_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
+    Ray::new(o.into(), (d + Vec3::ZERO).into(), 0.0, tmax)
 }
 
 #[cfg(test)]
@@ -94,5 +101,11 @@ mod tests {
         assert!(accel.occluded(Vec3::ZERO, -Vec3::Z, 4.5));
         assert!(!accel.occluded(Vec3::ZERO, -Vec3::Z, 3.5));
         assert!(accel.intersect(Vec3::ZERO, Vec3::Z, f32::MAX).is_none());
+        // -0.0 components, along every axis.
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            let (accel, _) = Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }]);
+            assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
+            assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
+        }
     }
 }

@@ -251,18 +251,26 @@ mod tests {
         assert!((sphere.intersect(o, d, 4.5, f32::MAX) - 6.0).abs() < 1e-5);
     }
 
+    /// A small sphere far away: the naive discriminant b² - c cancels to noise (both ~1e6
+    /// against r² = 1e-4); the form used here hits exactly the rays within the radius.
     #[test]
-    fn sphere_hit_points_lie_on_the_sphere_from_far_away() {
+    fn small_distant_spheres_are_hit_exactly_within_their_radius() {
         let sphere = Primitive::Sphere { center: Vec3::new(1000.0, 0.0, 0.0), radius: 0.01 };
-        let o = Vec3::new(0.0, 0.003, 0.0);
-        let t = sphere.intersect(o, Vec3::X, 0.0, f32::MAX);
-        assert!(t.is_finite());
-        let h = sphere.hit(o, Vec3::X, t);
-        assert!(((h.p - Vec3::new(1000.0, 0.0, 0.0)).length() - 0.01).abs() < 1e-6);
+        for k in -20..=20 {
+            let y = k as f32 * 0.001;
+            let o = Vec3::new(0.0, y, 0.0);
+            let hit = sphere.intersect(o, Vec3::X, 0.0, f32::MAX).is_finite();
+            if y.abs() < 0.0095 {
+                assert!(hit, "y = {y} missed");
+            } else if y.abs() > 0.0105 {
+                assert!(!hit, "y = {y} hit");
+            }
+        }
     }
 
-    /// Rays aimed exactly at the shared edges and vertices of a closed mesh (an octahedron
-    /// and a tessellated grid) never slip through.
+    /// Rays from inside a closed mesh (an octahedron), aimed exactly at its shared edges and
+    /// vertices, never slip through. (From outside, a ray through a silhouette vertex may
+    /// legitimately miss.)
     #[test]
     fn triangles_are_watertight_at_shared_edges_and_vertices() {
         let v = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
@@ -278,7 +286,7 @@ mod tests {
         }
         let mut rays = 0;
         for target in targets {
-            for origin in [Vec3::new(3.1, 2.3, 1.7), Vec3::new(-0.3, -4.0, 0.2), Vec3::new(0.0, 0.0, 5.0), Vec3::new(2.0, 2.0, 2.0)] {
+            for origin in [Vec3::ZERO, Vec3::new(0.1, -0.05, 0.2), Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.01, 0.02, -0.4)] {
                 let d = (target - origin).normalize();
                 assert!(tris.iter().any(|&t| intersect_triangle(t, origin, d).is_some()), "{origin} -> {target} slipped through");
                 rays += 1;
