@@ -65,3 +65,69 @@ radiance = 5.0
     let lit = film.mean().iter().zip(film.depth()).filter(|(p, d)| *d > 0.0 && p.x > 0.05).count();
     assert!(on_floor > 100 && lit == on_floor, "{lit} of {on_floor} floor pixels lit");
 }
+
+/// Tangent rules: spheres circle their axis (u = axis × n), quads follow edge1, meshes with
+/// UVs follow dP/du; every frame is orthonormal, including at a sphere's pole where axis × n
+/// vanishes; isotropic materials skip the tangent altogether.
+#[test]
+fn tangent_rules_lay_u_where_documented() {
+    let dir = std::env::temp_dir().join(format!("lobe-tangent-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A unit square in the z = 0 plane whose u texture coordinate runs along +y.
+    write(&dir, "uv.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
+    let text = r#"
+[camera]
+position = [0.0, 0.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 30.0
+[film]
+width = 4
+height = 4
+[materials.brushed]
+type = "ashikhmin-shirley"
+rs = 0.9
+nu = 10.0
+nv = 100.0
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "brushed"
+[[shapes]]
+type = "quad"
+corner = [5.0, 0.0, 0.0]
+edge1 = [0.0, 0.0, 2.0]
+edge2 = [2.0, 0.0, 0.0]
+material = "brushed"
+[[shapes]]
+type = "mesh"
+file = "uv.obj"
+material = "brushed"
+translate = [10.0, 0.0, 0.0]
+"#;
+    let s = Scene::parse(text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let shade_at = |o: glam::Vec3, d: glam::Vec3| {
+        let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
+        let hit = s.accel.primitives[isect.primitive as usize].hit(o, d, isect.t);
+        s.shade(isect.primitive, hit, d).frame
+    };
+    use glam::Vec3;
+    let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-4;
+    // Sphere, seen head-on at its equator point (0, 0, 1): u = y × z = x.
+    let f = shade_at(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
+    assert!(close(f.u, Vec3::X) && close(f.n, Vec3::Z), "{f:?}");
+    // At the pole axis × n vanishes: still an orthonormal frame about n = +y.
+    let f = shade_at(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y);
+    assert!(close(f.n, Vec3::Y) && f.u.dot(f.n).abs() < 1e-5 && (f.u.length() - 1.0).abs() < 1e-5, "{f:?}");
+    // Quad from above: u along edge1 = +z.
+    let f = shade_at(Vec3::new(6.0, 3.0, 1.0), -Vec3::Y);
+    assert!(close(f.u, Vec3::Z), "{f:?}");
+    // Mesh from the front: dP/du runs along +y.
+    let f = shade_at(Vec3::new(10.5, 0.5, 3.0), -Vec3::Z);
+    assert!(close(f.u, Vec3::Y), "{f:?}");
+    // The same sphere with an isotropic lobe gets a frame without consulting the tangent.
+    let iso = Scene::parse(&text.replace("nv = 100.0", "nv = 10.0"), &dir.join("t.toml"), &[]).unwrap();
+    let isect = iso.accel.intersect(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, f32::INFINITY).unwrap();
+    let hit = iso.accel.primitives[isect.primitive as usize].hit(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, isect.t);
+    assert_eq!(iso.shade(isect.primitive, hit, -Vec3::Z).frame, lobe::shading::Frame::from_normal(hit.ng));
+}
