@@ -145,21 +145,26 @@ pub fn intersect_triangle(v: [Vec3; 3], o: Vec3, d: Vec3) -> Option<(f32, Vec2)>
     (t > 0.0 && t.is_finite()).then(|| (t, Vec2::new(e1 / det, e2 / det)))
 }
 
-fn intersect_sphere(center: Vec3, radius: f32, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> f32 {
-    // The half-b form with the discriminant written as r² - |q - (q·d)d|² (Hearn & Baker,
-    // as in Ray Tracing Gems ch. 7), which keeps its precision for distant, small spheres.
-    let q = o - center;
+/// The roots t_near <= t_far of |q + t·d|² = r², or None. The discriminant is written as
+/// r² - |q - (q·d/d·d) d|² (Hearn & Baker, as in Ray Tracing Gems ch. 7), which keeps its
+/// precision for small, distant spheres and tubes where b² - ac cancels, and the roots are
+/// taken as c/root and root/a to avoid the other cancellation.
+fn quadratic_roots(q: Vec3, d: Vec3, radius: f32) -> Option<(f32, f32)> {
     let a = d.length_squared();
     let b = -q.dot(d);
     let perp = q + (b / a) * d;
     let disc = a * (radius * radius - perp.length_squared());
     if disc < 0.0 {
-        return f32::INFINITY;
+        return None;
     }
     let c = q.length_squared() - radius * radius;
     let root = b + b.signum() * disc.sqrt();
     let (t0, t1) = (c / root, root / a);
-    let (near, far) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+    Some(if t0 < t1 { (t0, t1) } else { (t1, t0) })
+}
+
+fn intersect_sphere(center: Vec3, radius: f32, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> f32 {
+    let Some((near, far)) = quadratic_roots(o - center, d, radius) else { return f32::INFINITY };
     if near > tmin && near < tmax { near } else if far > tmin && far < tmax { far } else { f32::INFINITY }
 }
 
@@ -168,21 +173,11 @@ fn intersect_cylinder(base: Vec3, axis: Vec3, height: f32, radius: f32, o: Vec3,
     // Work perpendicular to the axis: |q⊥ + t d⊥|² = r².
     let q = o - base;
     let (qa, da) = (q.dot(axis), d.dot(axis));
-    let (qp, dp) = (q - qa * axis, d - da * axis);
-    let a = dp.length_squared();
-    if a == 0.0 {
+    let dp = d - da * axis;
+    if dp.length_squared() == 0.0 {
         return f32::INFINITY; // parallel to the axis: never crosses the tube
     }
-    let b = -qp.dot(dp);
-    let perp = qp + (b / a) * dp;
-    let disc = a * (radius * radius - perp.length_squared());
-    if disc < 0.0 {
-        return f32::INFINITY;
-    }
-    let c = qp.length_squared() - radius * radius;
-    let root = b + b.signum() * disc.sqrt();
-    let (t0, t1) = (c / root, root / a);
-    let (near, far) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+    let Some((near, far)) = quadratic_roots(q - qa * axis, dp, radius) else { return f32::INFINITY };
     for t in [near, far] {
         let h = qa + t * da;
         if t > tmin && t < tmax && (0.0..=height).contains(&h) {

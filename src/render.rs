@@ -55,12 +55,12 @@ fn render_tile(scene: &Scene, (x0, y0, w, h): (u32, u32, u32, u32), samples: std
                     tile.nonfinite += 1;
                     continue;
                 }
-                let r = p.radiance.as_dvec3();
-                tile.sum[j] += r;
-                tile.sum2[j] += r * r;
-                tile.albedo[j] += p.albedo.as_dvec3();
-                tile.normal[j] += p.normal.as_dvec3();
-                tile.depth[j] += p.depth as f64;
+                let (r, sums) = (p.radiance.as_dvec3(), &mut tile.sums);
+                sums.sum[j] += r;
+                sums.sum2[j] += r * r;
+                sums.albedo[j] += p.albedo.as_dvec3();
+                sums.normal[j] += p.normal.as_dvec3();
+                sums.depth[j] += p.depth as f64;
             }
         }
     }
