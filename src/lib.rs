@@ -9,7 +9,9 @@
 pub mod accel;
 pub mod albedo;
 pub mod brdf;
+pub mod compare;
 pub mod distribution;
+pub mod figures;
 pub mod film;
 pub mod geometry;
 pub mod integrator;

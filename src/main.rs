@@ -26,9 +26,58 @@ struct Cli {
 enum Command {
     /// Render a scene file (.toml) or a mesh (.obj, with a default camera and light) to EXR.
     Render(RenderArgs),
+    /// Compare a render A with a reference B: means, RMSE, relative MSE, max error, NaN/Inf
+    /// counts and, with a variance image, the per-pixel z-test of Mitsuba 3's render tests.
+    /// Exit code 0 when it passes, 1 when not; the last line is the verdict.
+    Compare(CompareArgs),
+    /// Render the paper's figures: EXR and PNG per view, a composed PNG per figure, index.md.
+    Figures {
+        /// Where to write them.
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+        /// A quarter of the resolution and at most 16 spp: all figures in seconds.
+        #[arg(long)]
+        quick: bool,
+        /// Only these figures, comma-separated (fig1, fig2, fig3, fig4, fig6).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+    },
+    /// Regenerate the stored references (reference/*.exr with variance, references.toml).
+    Reference {
+        /// Required: references change only when asked.
+        #[arg(long, required = true)]
+        update: bool,
+        /// Samples per pixel of the references.
+        #[arg(long, default_value_t = 4096)]
+        spp: u32,
+        /// Only these references, comma-separated (see `lobe::figures::REFERENCES`).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// The directory holding them.
+        #[arg(long, default_value = "reference")]
+        dir: PathBuf,
+    },
     /// Measure or draw an Ashikhmin–Shirley BRDF.
     #[command(subcommand)]
     Brdf(BrdfCommand),
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The image under test.
+    a: PathBuf,
+    /// The reference.
+    b: PathBuf,
+    /// The reference's per-sample variance: an EXR's `variance.*` layer, or its RGB when it has
+    /// none. Default: B's own `variance.*` layer, when it has one.
+    #[arg(long)]
+    variance: Option<PathBuf>,
+    /// The test image's samples per pixel; default: A's `spp` header attribute.
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Write a false-colour error image (|z| / threshold, or 10× relative error).
+    #[arg(long)]
+    diff: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -268,9 +317,95 @@ fn render(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// Returns whether the comparison passed.
+fn compare(args: CompareArgs) -> Result<bool> {
+    if let Some(diff) = &args.diff {
+        output::check_writable(diff)?;
+    }
+    let a = output::read_image(&args.a)?;
+    let b = output::read_image(&args.b)?;
+    let variance = match &args.variance {
+        Some(path) => {
+            let v = output::read_image(path)?;
+            Some(v.variance.unwrap_or(v.rgb))
+        }
+        None => b.variance.clone(),
+    };
+    let spp = args.spp.or(a.spp);
+    let z_input = match (&variance, spp) {
+        (Some(v), Some(test_spp)) => Some(lobe::compare::Noise {
+            reference_variance: v,
+            reference_spp: b.spp,
+            test_variance: a.variance.as_deref(),
+            test_spp,
+        }),
+        (Some(_), None) => bail!("{}: no `spp` attribute; pass --spp", args.a.display()),
+        (None, _) => None,
+    };
+    let c = lobe::compare::compare(&a, &b, z_input).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let rgb = |v: glam::DVec3| format!("{:.6} {:.6} {:.6}", v.x, v.y, v.z);
+    println!("mean A      {}", rgb(c.mean_a));
+    println!("mean B      {}", rgb(c.mean_b));
+    println!("RMSE        {}", rgb(c.rmse));
+    println!("relMSE      {}", rgb(c.rel_mse));
+    println!("max error   {:.6}", c.max_error);
+    println!("non-finite  A {} B {}", c.nonfinite_a, c.nonfinite_b);
+    if let Some(z) = &c.z {
+        println!(
+            "z-test      {} of {} pixels within |z| <= {:.2} ({:.2} %, need {:.2} %) at {} spp",
+            z.pixels_passed,
+            z.pixels,
+            z.threshold,
+            100.0 * z.fraction_passed(),
+            100.0 * lobe::compare::PIXEL_PASS_FRACTION,
+            z.spp
+        );
+        println!("mean bias z {} (need |z| <= {:.2})", rgb(z.bias_z), z.bias_threshold);
+    }
+    if let Some(diff) = &args.diff {
+        output::write_png(diff, a.width as u32, a.height as u32, &lobe::compare::error_colours(&a, &b, z_input), 0.0)?;
+    }
+    let verdict = match (&c.z, c.passed()) {
+        (_, false) => "FAIL",
+        (Some(_), true) => "PASS",
+        (None, true) => "PASS (no variance image: only finiteness was tested)",
+    };
+    println!("{verdict}: {} against {}", args.a.display(), args.b.display());
+    Ok(c.passed())
+}
+
+fn check_names<'a>(asked: &[String], known: impl Iterator<Item = &'a str> + Clone) -> Result<()> {
+    for name in asked {
+        if !known.clone().any(|k| k == name) {
+            bail!("--only {name}: no such name (known: {})", known.clone().collect::<Vec<_>>().join(", "));
+        }
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render(args),
+        Command::Figures { out, quick, only } => {
+            check_names(&only, lobe::figures::FIGURES.iter().map(|f| f.name))?;
+            for m in lobe::figures::render_figures(&out, quick, &only)? {
+                let seconds: f64 = m.views.iter().map(|v| v.5).sum();
+                eprintln!("{}: {} view(s) in {seconds:.1} s -> {}", m.figure.name, m.views.len(), out.join(&m.composed).display());
+            }
+            eprintln!("wrote {}", out.join("index.md").display());
+            Ok(())
+        }
+        Command::Reference { update: _, spp, only, dir } => {
+            check_names(&only, lobe::figures::REFERENCES.iter().map(|r| r.name))?;
+            lobe::figures::update_references(&dir, spp, &only)
+        }
+        Command::Compare(args) => {
+            if compare(args)? {
+                Ok(())
+            } else {
+                std::process::exit(1)
+            }
+        }
         Command::Brdf(BrdfCommand::Albedo { material, theta, phi }) => {
             let m = material.material()?;
             let views: Vec<(f64, f64, Vec3)> = theta

@@ -110,3 +110,33 @@ pub fn check_writable(path: &Path) -> Result<()> {
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }
+
+/// Reads an EXR's first layer as an [`crate::compare::Image`]: channels R, G, B (required),
+/// `variance.{R,G,B}` and the `spp` attribute when present.
+pub fn read_image(path: &Path) -> Result<crate::compare::Image> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| anyhow::anyhow!("{}: not a readable EXR ({e})", path.display()))?;
+    let layer = &image.layer_data;
+    let (width, height) = (layer.size.width(), layer.size.height());
+    let channel = |name: &str| -> Option<Vec<f32>> {
+        layer.channel_data.list.iter().find(|c| c.name.to_string() == name).map(|c| c.sample_data.values_as_f32().collect())
+    };
+    let rgb_of = |prefix: &str| -> Option<Vec<glam::Vec3>> {
+        let [r, g, b] = ["R", "G", "B"].map(|c| channel(&format!("{prefix}{c}")));
+        let (r, g, b) = (r?, g?, b?);
+        Some((0..r.len()).map(|i| glam::Vec3::new(r[i], g[i], b[i])).collect())
+    };
+    let rgb = rgb_of("").ok_or_else(|| anyhow::anyhow!("{}: no R, G, B channels", path.display()))?;
+    let spp = match layer.attributes.other.get(&Text::from("spp")) {
+        Some(AttributeValue::I32(n)) if *n > 0 => Some(*n as u32),
+        _ => None,
+    };
+    Ok(crate::compare::Image { width, height, rgb, variance: rgb_of("variance."), spp })
+}

@@ -146,3 +146,23 @@ fn render_refuses_bad_input_before_writing_anything() {
     left.sort();
     assert_eq!(left, ["ok.toml", "s.toml"], "no output, no temporary file");
 }
+
+#[test]
+fn compare_passes_an_image_against_itself_and_fails_a_different_one() {
+    let reference = |n: &str| format!("{}/reference/{n}.exr", env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch("compare");
+    let diff = dir.join("diff.png");
+    let o = lobe(&["compare", &reference("furnace"), &reference("furnace"), "--diff", diff.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(0), "{out}{}", stderr(&o));
+    assert!(out.lines().last().unwrap().starts_with("PASS"), "{out}");
+    assert!(out.contains("z-test      1024 of 1024 pixels"), "{out}");
+    assert!(image::open(&diff).is_ok());
+    let o = lobe(&["compare", &reference("furnace"), &reference("direct")]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.lines().last().unwrap().starts_with("FAIL"), "{out}");
+    let o = lobe(&["compare", &reference("furnace"), &reference("fig1")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("differ in size"), "{}", stderr(&o));
+}

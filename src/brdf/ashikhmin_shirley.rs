@@ -26,6 +26,8 @@ pub struct AshikhminShirley {
     /// 28 Rd (1 - Rs) / (23π), the constant of eq. 5; zero for a metal, which then does no
     /// diffuse work at all.
     diffuse: Vec3,
+    /// 1 in every real material; 0 only in the mutant of [`Self::mutant_without_fresnel`].
+    fresnel: f32,
 }
 
 impl AshikhminShirley {
@@ -45,7 +47,15 @@ impl AshikhminShirley {
             sqrt_nu1: (nu + 1.0).sqrt(),
             sqrt_nv1: (nv + 1.0).sqrt(),
             diffuse: 28.0 / (23.0 * PI) * rd * (Vec3::ONE - rs),
+            fresnel: 1.0,
         })
+    }
+
+    /// This material with Schlick's term replaced by the constant Rs: a deliberately wrong
+    /// BRDF, which exists so that the image regression tests can prove they reject it.
+    #[doc(hidden)]
+    pub fn mutant_without_fresnel(self) -> Self {
+        Self { fresnel: 0.0, ..self }
     }
 
     pub fn rs(&self) -> Vec3 {
@@ -73,7 +83,7 @@ impl AshikhminShirley {
             return Vec3::ZERO;
         }
         let hv = HalfVector::new(wo, wi);
-        schlick_fresnel(self.rs, hv.one_minus_k_dot_h) * (self.lobe_pdf_at(hv.h, hv.k_dot_h) / wo.z.max(wi.z))
+        schlick_fresnel(self.rs, self.fresnel * hv.one_minus_k_dot_h) * (self.lobe_pdf_at(hv.h, hv.k_dot_h) / wo.z.max(wi.z))
     }
 
     /// The diffuse term rho_d (eq. 5).
@@ -198,7 +208,7 @@ impl AshikhminShirley {
         let hv = HalfVector::new(wo, wi);
         let lobe_pdf = self.lobe_pdf_at(hv.h, hv.k_dot_h);
         // rho_s = F p(k2) / max(n·k1, n·k2): eq. 2 with eq. 8 factored out.
-        let mut f = schlick_fresnel(self.rs, hv.one_minus_k_dot_h) * (lobe_pdf / wo.z.max(wi.z));
+        let mut f = schlick_fresnel(self.rs, self.fresnel * hv.one_minus_k_dot_h) * (lobe_pdf / wo.z.max(wi.z));
         if self.diffuse != Vec3::ZERO {
             f += self.rho_d(wo, wi);
         }

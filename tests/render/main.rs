@@ -5,6 +5,7 @@ mod direct;
 mod furnace;
 mod loading;
 mod policy;
+mod regression;
 
 use lobe::film::Film;
 use lobe::render::{Options, render};
