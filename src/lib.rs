@@ -10,6 +10,7 @@ pub mod accel;
 pub mod albedo;
 pub mod brdf;
 pub mod compare;
+pub mod converge;
 pub mod distribution;
 pub mod figures;
 pub mod film;

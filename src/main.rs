@@ -57,6 +57,31 @@ enum Command {
         #[arg(long, default_value = "reference")]
         dir: PathBuf,
     },
+    /// Chart speed against accuracy: render a scene with each strategy at each spp (same
+    /// seed), measure wall time and error against a reference (relMSE, RMSE, 99.9th-percentile
+    /// pixel error), write converge.csv and a log–log chart (PNG, SVG).
+    Converge {
+        /// The scene file; it is rendered at the reference's resolution.
+        scene: PathBuf,
+        /// The reference EXR (e.g. reference/fig1.exr).
+        #[arg(long)]
+        reference: PathBuf,
+        /// Strategies, comma-separated: mis, mis-half, mis-fresnel, mis-albedo, lobe, cosine.
+        #[arg(long, value_delimiter = ',', default_value = "cosine,lobe,mis")]
+        strategies: Vec<String>,
+        /// Sample counts, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16,32,64,128,256,512,1024")]
+        spp: Vec<u32>,
+        /// Where to write converge.csv, converge.png and converge.svg.
+        #[arg(short, long, default_value = "converge")]
+        out: PathBuf,
+        /// Scene overrides, as for `render` (e.g. the view of a figure).
+        #[arg(short = 'D', value_name = "KEY=VALUE")]
+        define: Vec<String>,
+        /// Seed of every render.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Measure or draw an Ashikhmin–Shirley BRDF.
     #[command(subcommand)]
     Brdf(BrdfCommand),
@@ -139,6 +164,9 @@ enum Layer {
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum SamplingArg {
     Mis,
+    MisHalf,
+    MisFresnel,
+    MisAlbedo,
     Lobe,
     Cosine,
 }
@@ -236,6 +264,9 @@ fn render(args: RenderArgs) -> Result<()> {
     overrides.extend(args.sampling.map(|v| {
         let name = match v {
             SamplingArg::Mis => "mis",
+            SamplingArg::MisHalf => "mis-half",
+            SamplingArg::MisFresnel => "mis-fresnel",
+            SamplingArg::MisAlbedo => "mis-albedo",
             SamplingArg::Lobe => "lobe",
             SamplingArg::Cosine => "cosine",
         };
@@ -398,6 +429,26 @@ fn run(cli: Cli) -> Result<()> {
         Command::Reference { update: _, spp, only, dir } => {
             check_names(&only, lobe::figures::REFERENCES.iter().map(|r| r.name))?;
             lobe::figures::update_references(&dir, spp, &only)
+        }
+        Command::Converge { scene, reference, strategies, spp, out, define, seed } => {
+            check_names(&strategies, lobe::converge::STRATEGIES.iter().map(|s| s.0))?;
+            if spp.contains(&0) {
+                bail!("--spp 0: expected sample counts of at least 1");
+            }
+            std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+            output::check_writable(&out.join("converge.csv"))?;
+            let reference_image = output::read_image(&reference)?;
+            let names: Vec<&str> = strategies.iter().map(String::as_str).collect();
+            let points = lobe::converge::converge(&scene, &define, &reference_image, &names, &spp, seed)?;
+            lobe::converge::write_csv(&out.join("converge.csv"), &points)?;
+            let title = format!("{} against {}", scene.display(), reference.display());
+            lobe::converge::write_chart(&out.join("converge.png"), &out.join("converge.svg"), &title, &points)?;
+            println!("strategy,efficiency_at_{}_spp", spp.last().copied().unwrap_or(0));
+            for (name, eff) in lobe::converge::final_efficiency(&points) {
+                println!("{name},{eff:.4e}");
+            }
+            eprintln!("wrote {}", out.join("converge.csv").display());
+            Ok(())
         }
         Command::Compare(args) => {
             if compare(args)? {

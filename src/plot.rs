@@ -48,10 +48,15 @@ fn slice_values(p: &LobePlot, slice: &Slice) -> Vec<(f32, f32)> {
         .collect()
 }
 
+/// Registers the embedded DejaVu Sans as plotters' "sans-serif" (no system fonts needed).
+pub fn register_font() -> Result<()> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+        .map_err(|_| anyhow!("the embedded DejaVu Sans font did not load"))
+}
+
 /// Draws the two slices side by side into a PNG at `path`, written atomically.
 pub fn plot_lobe(p: &LobePlot, path: &Path) -> Result<()> {
-    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
-        .map_err(|_| anyhow!("the embedded DejaVu Sans font did not load"))?;
+    register_font()?;
     let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     draw(p, &mut pixels).map_err(|e| anyhow!("drawing the lobe failed: {e}"))?;
     write_atomically(path, |tmp| {

@@ -178,26 +178,32 @@ impl AshikhminShirley {
         self.lobe_pdf_at(hv.h, hv.k_dot_h)
     }
 
-    /// The mixture's probability w of drawing from the specular lobe, for `cos θo = n·wo`.
+    /// The probability w of drawing from the specular lobe under `sampling`, for
+    /// `cos θo = n·wo`. A metal (Rd = 0) always samples the lobe, except under `MisHalf`.
     ///
-    /// First estimate (to be settled by measurement): the lobe's share of an estimate of the
-    /// reflected energy, with the specular part taken as Schlick's F at the viewing angle
-    /// and the diffuse part as (1 - Rs) Rd, both averaged over RGB. A metal (Rd = 0) always
-    /// samples the lobe.
-    pub fn lobe_probability(&self, cos_o: f32) -> f32 {
-        if self.diffuse == Vec3::ZERO {
-            return 1.0;
-        }
-        let specular = schlick_fresnel(self.rs, 1.0 - cos_o).element_sum();
-        let diffuse = ((Vec3::ONE - self.rs) * self.rd).element_sum();
-        specular / (specular + diffuse)
-    }
-
-    fn mixture_weight(&self, cos_o: f32, sampling: Sampling) -> f32 {
+    /// - `MisFresnel`: the lobe's share of an estimate of the reflected energy, the specular
+    ///   part taken as Schlick's F at the viewing angle and the diffuse part as (1 − Rs) Rd.
+    /// - `MisAlbedo`: the same with the diffuse part replaced by its exact directional
+    ///   albedo, (1 − Rs) Rd (1 − (1 − cos θo / 2)^5): eq. 5 integrates to that, the
+    ///   constant 28/23 being exactly what makes it so. It fades at grazing, where the
+    ///   lobe then gets the samples.
+    /// - `MisHalf`: 1/2.
+    ///
+    /// RGB values are summed. `Mis` is `MisAlbedo`, the best of the three on the figure
+    /// scenes (docs/accuracy.md).
+    pub fn lobe_probability(&self, cos_o: f32, sampling: Sampling) -> f32 {
+        let diffuse_share = |falloff: f32| {
+            let specular = schlick_fresnel(self.rs, 1.0 - cos_o).element_sum();
+            let diffuse = ((Vec3::ONE - self.rs) * self.rd).element_sum() * falloff;
+            specular / (specular + diffuse)
+        };
         match sampling {
-            Sampling::Mis => self.lobe_probability(cos_o),
             Sampling::Lobe => 1.0,
             Sampling::Cosine => 0.0,
+            Sampling::MisHalf => 0.5,
+            _ if self.diffuse == Vec3::ZERO => 1.0,
+            Sampling::MisFresnel => diffuse_share(1.0),
+            Sampling::Mis | Sampling::MisAlbedo => diffuse_share(diffuse_falloff(cos_o)),
         }
     }
 
@@ -212,7 +218,7 @@ impl AshikhminShirley {
         if self.diffuse != Vec3::ZERO {
             f += self.rho_d(wo, wi);
         }
-        let w = self.mixture_weight(wo.z, sampling);
+        let w = self.lobe_probability(wo.z, sampling);
         let mut pdf = 0.0;
         if w > 0.0 {
             pdf += w * lobe_pdf;
@@ -227,7 +233,7 @@ impl AshikhminShirley {
         if wo.z <= 0.0 {
             return None;
         }
-        let (wi, lobe) = if uc < self.mixture_weight(wo.z, sampling) {
+        let (wi, lobe) = if uc < self.lobe_probability(wo.z, sampling) {
             (reflect(wo, self.sample_half_vector(u)).normalize(), Lobe::Specular)
         } else {
             (sample_cosine_hemisphere(u), Lobe::Diffuse)
@@ -328,9 +334,13 @@ mod tests {
     #[test]
     fn metals_sample_only_the_lobe_and_mixtures_both() {
         let dielectric = AshikhminShirley::new(Vec3::splat(0.05), Vec3::splat(0.8), 400.0, 400.0).unwrap();
-        let w = dielectric.lobe_probability(1.0);
-        assert!(w > 0.0 && w < 1.0, "{w}");
-        assert!(dielectric.lobe_probability(0.05) > w, "Fresnel raises w toward grazing");
-        assert_eq!(metal(10.0, 10.0).lobe_probability(0.3), 1.0);
+        for sampling in [Sampling::Mis, Sampling::MisFresnel, Sampling::MisAlbedo] {
+            let w = dielectric.lobe_probability(1.0, sampling);
+            assert!(w > 0.0 && w < 1.0, "{w}");
+            assert!(dielectric.lobe_probability(0.05, sampling) > w, "Fresnel raises w toward grazing");
+            assert_eq!(metal(10.0, 10.0).lobe_probability(0.3, sampling), 1.0);
+        }
+        assert!(dielectric.lobe_probability(0.05, Sampling::MisAlbedo) > dielectric.lobe_probability(0.05, Sampling::MisFresnel));
+        assert_eq!(metal(10.0, 10.0).lobe_probability(0.3, Sampling::MisHalf), 0.5);
     }
 }

@@ -19,14 +19,22 @@ pub use lambert::Lambert;
 
 use glam::{Vec2, Vec3};
 
-/// How directions are drawn at a hit on an Ashikhmin–Shirley surface. All three are
-/// unbiased (each pdf is positive wherever the BRDF is); they differ in variance.
+/// How directions are drawn at a hit on an Ashikhmin–Shirley surface. All are unbiased
+/// (each pdf is positive wherever the BRDF is); they differ in variance. The mixtures
+/// differ only in the probability w of picking the lobe (see `AshikhminShirley`);
+/// docs/accuracy.md measures them, and `Mis` is the one that measured best.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Sampling {
-    /// One-sample mixture of the specular lobe (eqs. 6–10) and the cosine distribution,
-    /// weighted by the balance heuristic over the two.
+    /// The one-sample mixture of the specular lobe (eqs. 6–10) and the cosine distribution,
+    /// weighted by the balance heuristic over the two, with the default w.
     #[default]
     Mis,
+    /// The mixture with w = 1/2, as pbrt-v2's FresnelBlend.
+    MisHalf,
+    /// The mixture with w from Schlick's F at the view against (1 − Rs) Rd.
+    MisFresnel,
+    /// The mixture with w from the exact diffuse albedo against Schlick's F at the view.
+    MisAlbedo,
     /// Always the specular lobe.
     Lobe,
     /// Always the cosine distribution.

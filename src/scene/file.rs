@@ -62,9 +62,12 @@ impl Default for RenderDesc {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum SamplingDesc {
     Mis,
+    MisHalf,
+    MisFresnel,
+    MisAlbedo,
     Lobe,
     Cosine,
 }
@@ -73,6 +76,9 @@ impl From<SamplingDesc> for Sampling {
     fn from(s: SamplingDesc) -> Self {
         match s {
             SamplingDesc::Mis => Sampling::Mis,
+            SamplingDesc::MisHalf => Sampling::MisHalf,
+            SamplingDesc::MisFresnel => Sampling::MisFresnel,
+            SamplingDesc::MisAlbedo => Sampling::MisAlbedo,
             SamplingDesc::Lobe => Sampling::Lobe,
             SamplingDesc::Cosine => Sampling::Cosine,
         }

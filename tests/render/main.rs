@@ -6,6 +6,7 @@ mod furnace;
 mod loading;
 mod policy;
 mod regression;
+mod stability;
 
 use lobe::film::Film;
 use lobe::render::{Options, render};

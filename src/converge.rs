@@ -1,0 +1,157 @@
+//! Speed against accuracy: a scene rendered with each strategy at each sample count, its
+//! error against a reference, and a log–log chart of error against time.
+
+use crate::brdf::Sampling;
+use crate::compare::Image;
+use crate::scene::{Scene, parse_override};
+use anyhow::{Context, Result, anyhow};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The scene-file names of the strategies, as `render.sampling` spells them.
+pub const STRATEGIES: &[(&str, Sampling)] = &[
+    ("mis", Sampling::Mis),
+    ("mis-half", Sampling::MisHalf),
+    ("mis-fresnel", Sampling::MisFresnel),
+    ("mis-albedo", Sampling::MisAlbedo),
+    ("lobe", Sampling::Lobe),
+    ("cosine", Sampling::Cosine),
+];
+
+/// One render's cost and error.
+#[derive(Clone, Debug)]
+pub struct Point {
+    pub strategy: String,
+    pub spp: u32,
+    pub seconds: f64,
+    pub rays: u64,
+    pub rel_mse: f64,
+    pub rmse: f64,
+    /// The 99.9th percentile of the per-pixel absolute error (largest channel): fireflies.
+    pub p999: f64,
+}
+
+impl Point {
+    /// 1 / (relMSE × seconds): higher is better; constant along a converging curve.
+    pub fn efficiency(&self) -> f64 {
+        1.0 / (self.rel_mse * self.seconds)
+    }
+    /// The same with traced rays as the cost: deterministic, for tests.
+    pub fn ray_efficiency(&self) -> f64 {
+        1.0 / (self.rel_mse * self.rays as f64)
+    }
+}
+
+/// The errors of `a` against the reference `b`: (relMSE, RMSE, 99.9th percentile).
+pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> (f64, f64, f64) {
+    let (mut rel, mut se) = (0.0, 0.0);
+    let mut per_pixel: Vec<f64> = Vec::with_capacity(a.len());
+    for (pa, pb) in a.iter().zip(b) {
+        let d = (*pa - *pb).as_dvec3();
+        let pb = pb.as_dvec3();
+        rel += (d * d / (pb * pb + glam::DVec3::splat(1e-2))).element_sum() / 3.0;
+        se += (d * d).element_sum() / 3.0;
+        per_pixel.push(d.abs().max_element());
+    }
+    per_pixel.sort_by(f64::total_cmp);
+    let n = a.len() as f64;
+    let p999 = per_pixel[((0.999 * (n - 1.0)).round() as usize).min(per_pixel.len() - 1)];
+    (rel / n, (se / n).sqrt(), p999)
+}
+
+/// Renders the scene (at the reference's resolution, seed `seed`) for each strategy and spp.
+pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, strategies: &[&str], spps: &[u32], seed: u64) -> Result<Vec<Point>> {
+    let text = std::fs::read_to_string(scene_path).with_context(|| format!("cannot read {}", scene_path.display()))?;
+    let mut points = Vec::new();
+    for &strategy in strategies {
+        for &spp in spps {
+            let mut all = Vec::new();
+            for o in overrides.iter().cloned().chain([
+                format!("film.width={}", reference.width),
+                format!("film.height={}", reference.height),
+                format!("render.spp={spp}"),
+                format!("render.seed={seed}"),
+                format!("render.sampling=\"{strategy}\""),
+            ]) {
+                all.push(parse_override(&o)?);
+            }
+            let scene = Scene::parse(&text, scene_path, &all)?;
+            let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
+            let (rel_mse, rmse, p999) = errors(&rendered.film.mean(), &reference.rgb);
+            points.push(Point { strategy: strategy.to_string(), spp, seconds: rendered.seconds, rays: rendered.film.rays, rel_mse, rmse, p999 });
+        }
+    }
+    Ok(points)
+}
+
+pub fn write_csv(path: &Path, points: &[Point]) -> Result<()> {
+    let mut csv = String::from("strategy,spp,seconds,rays,rel_mse,rmse,p999_error,efficiency\n");
+    for p in points {
+        csv += &format!("{},{},{:.6},{},{:.6e},{:.6e},{:.6e},{:.6e}\n", p.strategy, p.spp, p.seconds, p.rays, p.rel_mse, p.rmse, p.p999, p.efficiency());
+    }
+    crate::output::write_atomically(path, |tmp| std::fs::write(tmp, csv).with_context(|| format!("cannot write {}", path.display())))
+}
+
+/// The efficiency of each strategy at its largest sample count.
+pub fn final_efficiency<'a>(points: &'a [Point]) -> Vec<(&'a str, f64)> {
+    let mut out: Vec<(&str, f64)> = Vec::new();
+    for p in points {
+        match out.iter_mut().find(|(s, _)| *s == p.strategy) {
+            Some(e) => e.1 = p.efficiency(),
+            None => out.push((&p.strategy, p.efficiency())),
+        }
+    }
+    out
+}
+
+/// A log–log chart of relMSE against seconds, one curve per strategy, to PNG and SVG.
+pub fn write_chart(png: &Path, svg: &Path, title: &str, points: &[Point]) -> Result<()> {
+    crate::plot::register_font()?;
+    const SIZE: (u32, u32) = (900, 600);
+    let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    draw_chart(BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area(), title, points).map_err(|e| anyhow!("drawing the chart failed: {e}"))?;
+    crate::output::write_atomically(png, |tmp| {
+        image::save_buffer_with_format(tmp, &pixels, SIZE.0, SIZE.1, image::ColorType::Rgb8, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", png.display()))
+    })?;
+    let mut text = String::new();
+    draw_chart(SVGBackend::with_string(&mut text, SIZE).into_drawing_area(), title, points).map_err(|e| anyhow!("drawing the chart failed: {e}"))?;
+    crate::output::write_atomically(svg, |tmp| std::fs::write(tmp, &text).with_context(|| format!("cannot write {}", svg.display())))
+}
+
+fn draw_chart<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, title: &str, points: &[Point]) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let finite: Vec<&Point> = points.iter().filter(|p| p.rel_mse > 0.0 && p.seconds > 0.0).collect();
+    let (x0, x1) = finite.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.seconds), b.max(p.seconds)));
+    let (y0, y1) = finite.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.rel_mse), b.max(p.rel_mse)));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0 * 0.8..x1 * 1.25).log_scale(), (y0 * 0.8..y1 * 1.25).log_scale())?;
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE)
+        .x_label_formatter(&|v| format!("{v:.3}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_desc("render time, seconds (log)")
+        .y_desc("relative MSE (log)")
+        .draw()?;
+    let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+    for (k, (name, eff)) in final_efficiency(points).into_iter().enumerate() {
+        let colour = colours[k % colours.len()];
+        let curve: Vec<(f64, f64)> = finite.iter().filter(|p| p.strategy == name).map(|p| (p.seconds, p.rel_mse)).collect();
+        chart
+            .draw_series(LineSeries::new(curve.clone(), colour.stroke_width(2)))?
+            .label(format!("{name}: efficiency {eff:.3e}"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        chart.draw_series(curve.into_iter().map(|p| Circle::new(p, 3, colour.filled())))?;
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+    root.present()?;
+    Ok(())
+}

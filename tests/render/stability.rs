@@ -1,0 +1,193 @@
+//! Where each strategy fails, asserted (issue 5). Cost is counted in traced rays, which is
+//! deterministic (wall time belongs to benchmarks, not tests): efficiency = 1 / (relMSE ×
+//! rays). Every render uses fixed seeds, so each ratio below is one fixed number; the
+//! thresholds leave a wide margin under the ratios measured when the tests were written
+//! (quoted beside each), which is what lets them stand for the estimator rather than for one
+//! lucky seed.
+
+use super::{render_film, scene};
+use lobe::converge::errors;
+use lobe::scene::Scene;
+
+fn with(text: &str, sampling: &str, spp: u32, seed: u64) -> Scene {
+    scene(&format!("{text}\n[render]\nspp = {spp}\nseed = {seed}\nsampling = \"{sampling}\"\nmax_bounces = 4\n"))
+}
+
+/// (relMSE, rays) of `sampling` at `spp` against a 2048-spp `mis` render of the same scene.
+fn cost_and_error(text: &str, sampling: &str, spp: u32, reference: &[glam::Vec3]) -> (f64, u64) {
+    let film = render_film(&with(text, sampling, spp, 11), 2);
+    (errors(&film.mean(), reference).0, film.rays)
+}
+
+fn efficiency(text: &str, sampling: &str, spp: u32, reference: &[glam::Vec3]) -> f64 {
+    let (rel_mse, rays) = cost_and_error(text, sampling, spp, reference);
+    1.0 / (rel_mse * rays as f64)
+}
+
+fn reference(text: &str) -> Vec<glam::Vec3> {
+    render_film(&with(text, "mis", 2048, 99), 2).mean()
+}
+
+const SHARP_METAL: &str = r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 32.0
+[film]
+width = 24
+height = 24
+[environment]
+radiance = 0.2
+[materials.m]
+type = "ashikhmin-shirley"
+rs = 0.9
+nu = 1e4
+nv = 2e4
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+[[lights]]
+type = "quad"
+corner = [-1.0, 2.0, 2.0]
+edge1 = [2.0, 0.0, 0.0]
+edge2 = [0.0, -0.5, 1.0]
+radiance = 20.0
+"#;
+
+/// Cosine sampling of a lobe with nu, nv ≥ 1e4 undersamples a large integrand — the
+/// paper's "serious error": at equal cost its relMSE is far above the mixture's.
+/// Asserted: mixture efficiency > 1000× cosine's (measured when written: 14929×).
+#[test]
+fn cosine_sampling_fails_on_sharp_lobes() {
+    let r = reference(SHARP_METAL);
+    let (mis, cosine) = (efficiency(SHARP_METAL, "mis", 64, &r), efficiency(SHARP_METAL, "cosine", 64, &r));
+    eprintln!("sharp lobe: mis / cosine efficiency = {:.1}", mis / cosine);
+    assert!(mis > 1000.0 * cosine, "mis {mis:.3e} vs cosine {cosine:.3e}");
+}
+
+const GRAZING_DIFFUSE: &str = r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 32.0
+[film]
+width = 24
+height = 24
+[environment]
+radiance = 1.0
+[materials.m]
+type = "ashikhmin-shirley"
+rs = 0.02
+rd = 0.9
+nu = 1000.0
+nv = 1000.0
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+"#;
+
+/// Lobe-only sampling of a diffuse-dominated surface (rd = 0.9 under a narrow, weak lobe)
+/// never draws most of the directions its diffuse term lives in; light sampling of the
+/// environment cannot make up for it, least where the view grazes the sphere and the
+/// lobe's few samples all leave near the horizon. At equal cost the lobe strategy is far
+/// behind the mixture. Asserted: mixture efficiency > 5× lobe's (measured when written: 18.6×).
+#[test]
+fn lobe_sampling_fails_on_diffuse_surfaces_near_grazing() {
+    let r = reference(GRAZING_DIFFUSE);
+    let (mis, lobe) = (efficiency(GRAZING_DIFFUSE, "mis", 64, &r), efficiency(GRAZING_DIFFUSE, "lobe", 64, &r));
+    eprintln!("diffuse sphere: mis / lobe efficiency = {:.1}", mis / lobe);
+    assert!(mis > 5.0 * lobe, "mis {mis:.3e} vs lobe {lobe:.3e}");
+}
+
+/// On every stored reference the mixture is within 0.8× of the better single strategy's
+/// efficiency and is never the worst (64 spp against the 4096-spp references).
+#[test]
+fn the_mixture_is_never_far_behind_and_never_worst() {
+    for r in lobe::figures::REFERENCES {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reference").join(format!("{}.exr", r.name));
+        let reference = lobe::output::read_image(&path).unwrap().rgb;
+        let eff = |sampling: &str| {
+            let extra = [
+                format!("film.width={}", r.width),
+                format!("film.height={}", r.height),
+                "render.spp=64".to_string(),
+                "render.seed=3".to_string(),
+                format!("render.sampling=\"{sampling}\""),
+            ];
+            let film = render_film(&lobe::figures::load(r.path, r.text, r.overrides, &extra).unwrap(), 2);
+            1.0 / (errors(&film.mean(), &reference).0 * film.rays as f64)
+        };
+        let (mis, lobe, cosine) = (eff("mis"), eff("lobe"), eff("cosine"));
+        eprintln!("{}: mis / best single = {:.2}, mis / worst = {:.1}", r.name, mis / lobe.max(cosine), mis / lobe.min(cosine));
+        assert!(mis >= 0.8 * lobe.max(cosine), "{}: mis {mis:.3e}, lobe {lobe:.3e}, cosine {cosine:.3e}", r.name);
+        assert!(mis > lobe.min(cosine), "{}: mis {mis:.3e} is the worst", r.name);
+    }
+}
+
+const EXTREME: &str = r#"
+[camera]
+position = [0.0, 0.05, 6.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 30.0
+[film]
+width = 32
+height = 24
+[environment]
+radiance = 0.1
+[materials.needle]
+type = "ashikhmin-shirley"
+rs = 0.9
+rd = 0.1
+nu = 1e5
+nv = 1.0
+[materials.wide]
+type = "ashikhmin-shirley"
+rs = 0.5
+rd = 0.5
+nu = 0.0
+nv = 0.0
+[[shapes]]
+type = "quad"                  # a near-mirror floor seen at ~89.5°
+corner = [-30.0, 0.0, 30.0]
+edge1 = [60.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, -60.0]
+material = "needle"
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.8, 0.0]
+radius = 0.8
+material = "wide"
+[[lights]]
+type = "quad"                  # low behind the scene, facing the camera: its mirror image grazes the floor
+corner = [-2.0, 0.02, -20.0]
+edge1 = [4.0, 0.0, 0.0]
+edge2 = [0.0, 1.0, 0.0]
+radiance = 50.0
+"#;
+
+/// Extreme inputs: nu = 1e5 with nv = 1, exponents 0, views at ~89.5° and a light seen in a
+/// near-mirror configuration at grazing. No NaN or Inf; every pixel bounded by the light's
+/// radiance (a pixel can't exceed what it sees reflected, Rs ≤ 1, plus the diffuse share);
+/// and unbiased: each strategy's image mean within 5 standard errors of a 2048-spp mixture
+/// render's (the standard error from the pixels' own variances).
+#[test]
+fn extreme_inputs_stay_finite_bounded_and_unbiased() {
+    let reference = render_film(&with(EXTREME, "mis", 2048, 99), 2);
+    let mean = |f: &lobe::film::Film| f.mean().iter().map(|p| p.x as f64).sum::<f64>() / f.mean().len() as f64;
+    let se = |f: &lobe::film::Film| (f.variance().iter().map(|v| v.x as f64 / f.spp as f64).sum::<f64>()).sqrt() / f.mean().len() as f64;
+    for sampling in ["mis", "lobe", "cosine"] {
+        let film = render_film(&with(EXTREME, sampling, 256, 7), 2);
+        assert_eq!(film.nonfinite, 0, "{sampling}");
+        let pixels = film.mean();
+        assert!(pixels.iter().all(|p| p.is_finite()), "{sampling}");
+        let max = pixels.iter().map(|p| p.max_element()).fold(0.0, f32::max);
+        assert!(max <= 50.0, "{sampling}: max pixel {max}");
+        let (m, r) = (mean(&film), mean(&reference));
+        let allowed = 5.0 * (se(&film).powi(2) + se(&reference).powi(2)).sqrt();
+        assert!((m - r).abs() <= allowed, "{sampling}: mean {m} vs {r} (allowed {allowed})");
+    }
+}
