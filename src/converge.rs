@@ -1,22 +1,11 @@
 //! Speed against accuracy: a scene rendered with each strategy at each sample count, its
 //! error against a reference, and a log–log chart of error against time.
 
-use crate::brdf::Sampling;
 use crate::compare::Image;
 use crate::scene::{Scene, parse_override};
 use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use std::path::Path;
-
-/// The scene-file names of the strategies, as `render.sampling` spells them.
-pub const STRATEGIES: &[(&str, Sampling)] = &[
-    ("mis", Sampling::Mis),
-    ("mis-half", Sampling::MisHalf),
-    ("mis-fresnel", Sampling::MisFresnel),
-    ("mis-albedo", Sampling::MisAlbedo),
-    ("lobe", Sampling::Lobe),
-    ("cosine", Sampling::Cosine),
-];
 
 /// One render's cost and error.
 #[derive(Clone, Debug)]

@@ -4,7 +4,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use glam::Vec3;
 use lobe::albedo::{direction_from_degrees, directional_albedo};
-use lobe::brdf::{AshikhminShirley, Material};
+use lobe::brdf::{AshikhminShirley, Material, Sampling};
 use lobe::plot::{LobePlot, plot_lobe};
 use lobe::scene::{self, Scene};
 use lobe::{output, render};
@@ -134,8 +134,8 @@ struct RenderArgs {
     #[arg(long)]
     max_bounces: Option<u32>,
     /// BRDF sampling strategy (overrides render.sampling).
-    #[arg(long)]
-    sampling: Option<SamplingArg>,
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(Sampling::names()))]
+    sampling: Option<String>,
     /// Random seed (overrides render.seed).
     #[arg(long)]
     seed: Option<u64>,
@@ -161,15 +161,6 @@ enum Layer {
     Depth,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum SamplingArg {
-    Mis,
-    MisHalf,
-    MisFresnel,
-    MisAlbedo,
-    Lobe,
-    Cosine,
-}
 
 #[derive(Subcommand)]
 enum BrdfCommand {
@@ -261,17 +252,7 @@ fn render(args: RenderArgs) -> Result<()> {
     overrides.extend(args.height.map(|v| flag("film.height", int(v))));
     overrides.extend(args.max_bounces.map(|v| flag("render.max_bounces", int(v))));
     overrides.extend(args.seed.map(|v| flag("render.seed", toml::Value::Integer(v as i64))));
-    overrides.extend(args.sampling.map(|v| {
-        let name = match v {
-            SamplingArg::Mis => "mis",
-            SamplingArg::MisHalf => "mis-half",
-            SamplingArg::MisFresnel => "mis-fresnel",
-            SamplingArg::MisAlbedo => "mis-albedo",
-            SamplingArg::Lobe => "lobe",
-            SamplingArg::Cosine => "cosine",
-        };
-        flag("render.sampling", toml::Value::String(name.into()))
-    }));
+    overrides.extend(args.sampling.map(|v| flag("render.sampling", toml::Value::String(v))));
     let time_limit = match args.time_limit {
         Some(t) if !(t > 0.0 && t.is_finite()) => bail!("--time-limit {t}: expected a positive number of seconds"),
         t => t.map(std::time::Duration::from_secs_f64),
@@ -431,7 +412,7 @@ fn run(cli: Cli) -> Result<()> {
             lobe::figures::update_references(&dir, spp, &only)
         }
         Command::Converge { scene, reference, strategies, spp, out, define, seed } => {
-            check_names(&strategies, lobe::converge::STRATEGIES.iter().map(|s| s.0))?;
+            check_names(&strategies, Sampling::names())?;
             if spp.contains(&0) {
                 bail!("--spp 0: expected sample counts of at least 1");
             }

@@ -41,6 +41,26 @@ pub enum Sampling {
     Cosine,
 }
 
+impl Sampling {
+    /// Every strategy with the name scene files and the command line give it.
+    pub const ALL: [(&'static str, Sampling); 6] = [
+        ("mis", Sampling::Mis),
+        ("mis-half", Sampling::MisHalf),
+        ("mis-fresnel", Sampling::MisFresnel),
+        ("mis-albedo", Sampling::MisAlbedo),
+        ("lobe", Sampling::Lobe),
+        ("cosine", Sampling::Cosine),
+    ];
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|&(_, s)| s)
+    }
+
+    pub fn names() -> impl Iterator<Item = &'static str> + Clone {
+        Self::ALL.iter().map(|(n, _)| *n)
+    }
+}
+
 /// Which strategy drew a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Lobe {

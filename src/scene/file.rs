@@ -1,7 +1,6 @@
 //! The scene file, as serde reads it: a published interface (README, "Scene files").
 //! Every table denies unknown keys; defaults are the documented ones.
 
-use crate::brdf::Sampling;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -49,7 +48,8 @@ pub struct FilmDesc {
 pub struct RenderDesc {
     pub spp: u32,
     pub max_bounces: u32,
-    pub sampling: SamplingDesc,
+    /// A name of `Sampling::ALL`, checked when the scene is loaded.
+    pub sampling: String,
     pub seed: u64,
     /// Largest luminance a path sample may carry; none by default (clamping biases).
     pub clamp: Option<f32>,
@@ -57,31 +57,7 @@ pub struct RenderDesc {
 
 impl Default for RenderDesc {
     fn default() -> Self {
-        Self { spp: 64, max_bounces: 8, sampling: SamplingDesc::Mis, seed: 0, clamp: None }
-    }
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum SamplingDesc {
-    Mis,
-    MisHalf,
-    MisFresnel,
-    MisAlbedo,
-    Lobe,
-    Cosine,
-}
-
-impl From<SamplingDesc> for Sampling {
-    fn from(s: SamplingDesc) -> Self {
-        match s {
-            SamplingDesc::Mis => Sampling::Mis,
-            SamplingDesc::MisHalf => Sampling::MisHalf,
-            SamplingDesc::MisFresnel => Sampling::MisFresnel,
-            SamplingDesc::MisAlbedo => Sampling::MisAlbedo,
-            SamplingDesc::Lobe => Sampling::Lobe,
-            SamplingDesc::Cosine => Sampling::Cosine,
-        }
+        Self { spp: 64, max_bounces: 8, sampling: "mis".into(), seed: 0, clamp: None }
     }
 }
 

@@ -301,7 +301,10 @@ fn settings(file: &SceneFile) -> Result<Settings> {
     if let Some(c) = r.clamp {
         positive(c, "render.clamp")?;
     }
-    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, sampling: r.sampling.into(), seed: r.seed, clamp: r.clamp })
+    let sampling = Sampling::from_name(&r.sampling).ok_or_else(|| {
+        anyhow!("render.sampling = \"{}\": expected one of {}", r.sampling, Sampling::names().collect::<Vec<_>>().join(", "))
+    })?;
+    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, sampling, seed: r.seed, clamp: r.clamp })
 }
 
 /// Refuses a film before anything is allocated for it.

@@ -154,3 +154,9 @@ fn an_environment_map_matches_the_constant_it_equals() {
     assert!((a - b).abs() < 4.0 * (va + vb).sqrt(), "{a} vs {b} (σ = {})", (va + vb).sqrt());
     assert!(a > 0.1);
 }
+
+#[test]
+fn an_unknown_sampling_strategy_lists_the_known_ones() {
+    let e = error_of(&SMALL.replace("spp = 8", "spp = 8\nsampling = \"importance\""));
+    assert!(e.contains("render.sampling = \"importance\": expected one of mis, mis-half, mis-fresnel, mis-albedo, lobe, cosine"), "{e}");
+}
