@@ -11,6 +11,21 @@ use lobe::{output, render};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// Writes a line to stdout. When the reader has gone (a closed pipe, as with `| head`), exits
+/// quietly as Unix tools do, rather than panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("lobe: cannot write to stdout: {e}");
+            std::process::exit(1);
+        }
+    }};
+}
+
 /// A Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
 ///
 /// `lobe render` turns a scene file (TOML) or an OBJ into an EXR; `lobe brdf` measures and
@@ -143,7 +158,7 @@ struct RenderArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// Stop after this many seconds, at a sample boundary, and write what is done.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     time_limit: Option<f64>,
     /// Override any scene key: -D render.spp=16 -D materials.polished.nu=1000.
     #[arg(short = 'D', value_name = "KEY=VALUE")]
@@ -275,7 +290,9 @@ fn render(args: RenderArgs) -> Result<()> {
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {percent}% {elapsed_precise} eta {eta}").expect("a valid template"),
     );
-    let rendered = render::render(&scene, render::Options { threads: args.threads, time_limit }, &|n| bar.inc(n))?;
+    let interrupt = watch_for_ctrl_c();
+    let options = render::Options { threads: args.threads, time_limit, interrupt: Some(interrupt) };
+    let rendered = render::render(&scene, options, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let film = &rendered.film;
     let layers = output::Layers {
@@ -323,10 +340,34 @@ fn render(args: RenderArgs) -> Result<()> {
         film.nonfinite,
         output.display()
     );
-    if rendered.stopped_early {
-        bail!("the time limit stopped the render at {} of {} spp; the image so far is in {}", film.spp, s.spp, output.display());
+    match rendered.stopped {
+        None => Ok(()),
+        Some(render::Stop::TimeLimit) => {
+            bail!("the time limit stopped the render at {} of {} spp; the image so far is in {}", film.spp, s.spp, output.display())
+        }
+        Some(render::Stop::Interrupted) => {
+            bail!("interrupted at {} of {} spp; the image so far is in {}", film.spp, s.spp, output.display())
+        }
     }
-    Ok(())
+}
+
+/// The first Ctrl-C asks the render to stop at the next sample boundary (the image so far is
+/// then written); a second one exits at once. No output is being written while rendering,
+/// and outputs are written under temporary names, so neither leaves half a file behind.
+fn watch_for_ctrl_c() -> &'static std::sync::atomic::AtomicBool {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+    let installed = ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+            eprintln!("\nlobe: interrupted again; exiting now without writing");
+            std::process::exit(130);
+        }
+        eprintln!("\nlobe: interrupted; finishing the current samples and writing the image (Ctrl-C again to quit now)");
+    });
+    if let Err(e) = installed {
+        eprintln!("lobe: warning: Ctrl-C will not save the image so far ({e})");
+    }
+    &INTERRUPTED
 }
 
 /// Returns whether the comparison passed.
@@ -356,14 +397,14 @@ fn compare(args: CompareArgs) -> Result<bool> {
     };
     let c = lobe::compare::compare(&a, &b, z_input).map_err(|e| anyhow::anyhow!("{e}"))?;
     let rgb = |v: glam::DVec3| format!("{:.6} {:.6} {:.6}", v.x, v.y, v.z);
-    println!("mean A      {}", rgb(c.mean_a));
-    println!("mean B      {}", rgb(c.mean_b));
-    println!("RMSE        {}", rgb(c.rmse));
-    println!("relMSE      {}", rgb(c.rel_mse));
-    println!("max error   {:.6}", c.max_error);
-    println!("non-finite  A {} B {}", c.nonfinite_a, c.nonfinite_b);
+    out!("mean A      {}", rgb(c.mean_a));
+    out!("mean B      {}", rgb(c.mean_b));
+    out!("RMSE        {}", rgb(c.rmse));
+    out!("relMSE      {}", rgb(c.rel_mse));
+    out!("max error   {:.6}", c.max_error);
+    out!("non-finite  A {} B {}", c.nonfinite_a, c.nonfinite_b);
     if let Some(z) = &c.z {
-        println!(
+        out!(
             "z-test      {} of {} pixels within |z| <= {:.2} ({:.2} %, need {:.2} %) at {} spp",
             z.pixels_passed,
             z.pixels,
@@ -372,7 +413,7 @@ fn compare(args: CompareArgs) -> Result<bool> {
             100.0 * lobe::compare::PIXEL_PASS_FRACTION,
             z.spp
         );
-        println!("mean bias z {} (need |z| <= {:.2})", rgb(z.bias_z), z.bias_threshold);
+        out!("mean bias z {} (need |z| <= {:.2})", rgb(z.bias_z), z.bias_threshold);
     }
     if let Some(diff) = &args.diff {
         output::write_png(diff, a.width as u32, a.height as u32, &lobe::compare::error_colours(&a, &b, z_input), 0.0)?;
@@ -382,7 +423,7 @@ fn compare(args: CompareArgs) -> Result<bool> {
         (Some(_), true) => "PASS",
         (None, true) => "PASS (no variance image: only finiteness was tested)",
     };
-    println!("{verdict}: {} against {}", args.a.display(), args.b.display());
+    out!("{verdict}: {} against {}", args.a.display(), args.b.display());
     Ok(c.passed())
 }
 
@@ -424,9 +465,9 @@ fn run(cli: Cli) -> Result<()> {
             lobe::converge::write_csv(&out.join("converge.csv"), &points)?;
             let title = format!("{} against {}", scene.display(), reference.display());
             lobe::converge::write_chart(&out.join("converge.png"), &out.join("converge.svg"), &title, &points)?;
-            println!("strategy,efficiency_at_{}_spp", spp.last().copied().unwrap_or(0));
+            out!("strategy,efficiency_at_{}_spp", spp.last().copied().unwrap_or(0));
             for (name, eff) in lobe::converge::final_efficiency(&points) {
-                println!("{name},{eff:.4e}");
+                out!("{name},{eff:.4e}");
             }
             eprintln!("wrote {}", out.join("converge.csv").display());
             Ok(())
@@ -445,10 +486,10 @@ fn run(cli: Cli) -> Result<()> {
                 .flat_map(|&t| phi.iter().map(move |&p| (t, p)))
                 .map(|(t, p)| Ok((t, p, view_direction(t, p)?)))
                 .collect::<Result<_>>()?;
-            println!("theta_deg,phi_deg,r,g,b");
+            out!("theta_deg,phi_deg,r,g,b");
             for (t, p, wo) in views {
                 let a = directional_albedo(&m, wo).value;
-                println!("{t},{p},{:.6},{:.6},{:.6}", a.x, a.y, a.z);
+                out!("{t},{p},{:.6},{:.6},{:.6}", a.x, a.y, a.z);
             }
             Ok(())
         }

@@ -1,11 +1,13 @@
 //! Rendering a scene onto a film: rayon over 16×16 tiles, in passes of samples so that a
-//! time limit stops on a sample boundary with every pixel at the same count.
+//! time limit or an interruption stops on a sample boundary with every pixel at the same
+//! count.
 
 use crate::film::{Film, Tile};
 use crate::integrator::{Sampler, trace};
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// Tile side in pixels: small enough to balance 2 cores on a 64×64 image, large enough
@@ -15,16 +17,24 @@ pub const TILE: u32 = 16;
 const MAX_PASS: u32 = 16;
 
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Options {
+pub struct Options<'a> {
     pub threads: Option<usize>,
     pub time_limit: Option<Duration>,
+    /// Set from elsewhere (a Ctrl-C handler) to stop at the next sample boundary.
+    pub interrupt: Option<&'a AtomicBool>,
+}
+
+/// Why a render stopped before taking all its samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    TimeLimit,
+    Interrupted,
 }
 
 pub struct Rendered {
     pub film: Film,
     pub seconds: f64,
-    /// The limit stopped the render before all samples were taken.
-    pub stopped_early: bool,
+    pub stopped: Option<Stop>,
 }
 
 fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
@@ -75,7 +85,16 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     let deadline = options.time_limit.map(|t| start + t);
     let layout = tiles(s.width, s.height);
     let mut film = Film::new(s.width, s.height);
-    let mut stopped_early = false;
+    let stop = || {
+        if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+            Some(Stop::Interrupted)
+        } else if deadline.is_some_and(|d| Instant::now() >= d) {
+            Some(Stop::TimeLimit)
+        } else {
+            None
+        }
+    };
+    let mut stopped = None;
     let mut pass = 1;
     while film.spp < s.spp {
         let n = pass.min(s.spp - film.spp);
@@ -84,7 +103,7 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
             layout
                 .par_iter()
                 .map(|&t| {
-                    if deadline.is_some_and(|d| Instant::now() >= d) {
+                    if stop().is_some() {
                         return None;
                     }
                     let tile = render_tile(scene, t, range.clone());
@@ -93,17 +112,19 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
                 })
                 .collect()
         });
-        // A pass the deadline cut short is dropped whole: every pixel keeps the same count.
+        // A pass cut short is dropped whole: every pixel keeps the same sample count.
         let Some(tiles) = results.into_iter().collect::<Option<Vec<Tile>>>() else {
-            stopped_early = true;
+            stopped = stop();
             break;
         };
         film.add_pass(&tiles, n);
         pass = (2 * pass).min(MAX_PASS);
-        if deadline.is_some_and(|d| Instant::now() >= d) && film.spp < s.spp {
-            stopped_early = true;
-            break;
+        if film.spp < s.spp {
+            if let Some(reason) = stop() {
+                stopped = Some(reason);
+                break;
+            }
         }
     }
-    Ok(Rendered { film, seconds: start.elapsed().as_secs_f64(), stopped_early })
+    Ok(Rendered { film, seconds: start.elapsed().as_secs_f64(), stopped })
 }

@@ -83,7 +83,7 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
     let mtl_materials = match mtl {
         Ok(m) => m,
         Err(e) => {
-            if material.is_none() && models.iter().any(|m| m.mesh.material_id.is_some()) {
+            if material.is_none() {
                 b.warnings.push(format!("{}: its MTL did not load ({e}); using the default material", path.display()));
             }
             Vec::new()

@@ -18,7 +18,7 @@ pub fn scene(text: &str) -> Scene {
 }
 
 pub fn render_film(scene: &Scene, threads: usize) -> Film {
-    render(scene, Options { threads: Some(threads), time_limit: None }, &|_| ()).unwrap().film
+    render(scene, Options { threads: Some(threads), ..Default::default() }, &|_| ()).unwrap().film
 }
 
 /// The two-sided normal quantile for a Šidák-corrected α = 0.01 over `tests` tests.
