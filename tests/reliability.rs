@@ -137,6 +137,13 @@ fn cases() -> Vec<Case> {
         obj(b"v nan -1 -2\nv 1 -1 -2\nv 0 1 -2\nf 1 2 3\n", "tri.obj: object `unnamed_object`: vertex 1 is not finite"),
         Case {
             scene: GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
+            files: vec![("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()), ("tri.mtl", b"newmtl x\nKd 0 1\n".to_vec())],
+            args: vec![],
+            message: "tri.mtl:2: Kd needs three numbers (r g b)",
+            code: 1,
+        },
+        Case {
+            scene: GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
             files: vec![("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()), ("tri.mtl", b"newmtl x\nKs 2 2 2\n".to_vec())],
             args: vec![],
             message: "tri.mtl: material `x`: rs = [2, 2, 2]",
@@ -251,4 +258,33 @@ fn non_finite_samples_are_dropped_counted_and_reported() {
     assert!(stderr.contains(&format!("{dropped} non-finite samples dropped")), "{stderr}");
     let image = lobe::output::read_image(&dir.join("out.exr")).unwrap();
     assert!(image.rgb.iter().all(|p| p.is_finite()));
+}
+
+/// Inputs the fuzzers found (tests/fuzz-regressions/), replayed exactly as the fuzz target
+/// feeds them: the first half is an OBJ after `mtllib mesh.mtl`, the second its MTL.
+#[test]
+fn fuzz_findings_stay_fixed() {
+    let found = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-regressions");
+    let mut replayed = 0;
+    for entry in std::fs::read_dir(&found).unwrap() {
+        let path = entry.unwrap().path();
+        let data = std::fs::read(&path).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let dir = scratch(&name);
+        let scene = if name.starts_with("obj-") {
+            let (obj, mtl) = data.split_at(data.len() / 2);
+            std::fs::write(dir.join("mesh.obj"), [b"mtllib mesh.mtl\n", obj].concat()).unwrap();
+            std::fs::write(dir.join("mesh.mtl"), mtl).unwrap();
+            "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 30.0\n[film]\nwidth = 4\nheight = 4\n[[shapes]]\ntype = \"mesh\"\nfile = \"mesh.obj\"\n".to_string()
+        } else {
+            String::from_utf8_lossy(&data).into_owned()
+        };
+        std::fs::write(dir.join("scene.toml"), scene).unwrap();
+        let o = lobe(&dir, &["render", "scene.toml", "-o", "out.exr"]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        assert!(matches!(o.status.code(), Some(0 | 1)), "{name}: {stderr}");
+        replayed += 1;
+    }
+    assert!(replayed >= 1);
 }

@@ -25,12 +25,39 @@ impl Transform {
     }
 }
 
+/// tobj 4.0.5 panics on an MTL colour with fewer than three numbers (found by fuzzing);
+/// this check turns that into an error with the line, before tobj reads the file.
+fn check_mtl_colours(obj: &Path) -> Result<()> {
+    let Ok(text) = std::fs::read(obj) else { return Ok(()) };
+    let dir = obj.parent().unwrap_or(Path::new("."));
+    for line in String::from_utf8_lossy(&text).lines() {
+        let Some(name) = line.trim().strip_prefix("mtllib") else { continue };
+        for file in name.split_whitespace() {
+            let mtl = dir.join(file);
+            let Ok(bytes) = std::fs::read(&mtl) else { continue };
+            for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
+                let mut words = l.split_whitespace();
+                if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+                    if words.count() < 3 {
+                        bail!("{}:{}: {key} needs three numbers (r g b)", mtl.display(), n + 1);
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn read(path: &Path) -> Result<(Vec<tobj::Model>, Result<Vec<tobj::Material>, tobj::LoadError>)> {
     if !path.is_file() {
         bail!("{}: no such mesh file", path.display());
     }
+    check_mtl_colours(path)?;
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true, ..Default::default() };
-    let (models, materials) = tobj::load_obj(path, &options).map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
+    // A last guard for inputs that make tobj itself panic: an error, never a crash.
+    let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &options))
+        .map_err(|_| anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display()))?;
+    let (models, materials) = loaded.map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
     if models.iter().all(|m| m.mesh.indices.is_empty()) {
         bail!("{}: no faces: expected an OBJ with at least one triangle", path.display());
     }

@@ -1,0 +1,9 @@
+//! Scene files: any bytes, parsed and loaded, must give a scene or an error, never a panic.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(text) = std::str::from_utf8(data) {
+        let _ = lobe::scene::Scene::parse(text, std::path::Path::new("fuzz.toml"), &[]);
+    }
+});
