@@ -48,9 +48,40 @@ fn check_mtl_colours(obj: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Peak memory of loading and rendering an OBJ, per byte of it: 604 MB for the 76 MB,
+/// 2-million-triangle mesh of `scenes/big/make_mesh.py 1000` (README, "What lobe promises").
+const PEAK_BYTES_PER_OBJ_BYTE: u64 = 8;
+
+/// Refuses an OBJ whose load would need more memory than `available` bytes, before reading it.
+fn check_fits(path: &Path, file_bytes: u64, available: u64) -> Result<()> {
+    let needed = file_bytes.saturating_mul(PEAK_BYTES_PER_OBJ_BYTE);
+    if needed > available {
+        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+        bail!(
+            "{}: loading it would need about {:.1} GiB ({PEAK_BYTES_PER_OBJ_BYTE}× its {:.1} GiB), more than the {:.1} GiB available",
+            path.display(),
+            gib(needed),
+            gib(file_bytes),
+            gib(available)
+        );
+    }
+    Ok(())
+}
+
+/// MemAvailable from /proc/meminfo, where there is one.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 fn read(path: &Path) -> Result<(Vec<tobj::Model>, Result<Vec<tobj::Material>, tobj::LoadError>)> {
     if !path.is_file() {
         bail!("{}: no such mesh file", path.display());
+    }
+    if let (Ok(meta), Some(available)) = (std::fs::metadata(path), available_memory()) {
+        check_fits(path, meta.len(), available)?;
     }
     check_mtl_colours(path)?;
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true, ..Default::default() };
@@ -236,4 +267,17 @@ radiance = 15.0
     }
     let file: super::SceneFile = table.try_into().map_err(|e| anyhow!("{} (default scene after -D overrides): {e}", path.display()))?;
     super::Scene::from_file(file, Path::new(".")).with_context(|| format!("{}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_obj_too_large_for_memory_is_refused_before_reading() {
+        let e = check_fits(Path::new("huge.obj"), 3 << 30, 16 << 30).unwrap_err().to_string();
+        assert_eq!(e, "huge.obj: loading it would need about 24.0 GiB (8× its 3.0 GiB), more than the 16.0 GiB available");
+        assert!(check_fits(Path::new("ok.obj"), 1 << 30, 16 << 30).is_ok());
+        assert!(available_memory().is_none_or(|m| m > 0));
+    }
 }
