@@ -29,7 +29,7 @@ pub struct Hit {
 
 /// Relative size of the self-intersection offset: ~250 ulps of the coordinates involved,
 /// against rounding errors of a few ulps in the reconstructed hit points.
-const OFFSET_SCALE: f32 = 1.5e-5;
+pub(crate) const OFFSET_SCALE: f32 = 1.5e-5;
 
 impl obvhs::Boundable for Primitive {
     fn aabb(&self) -> Aabb {

@@ -3,7 +3,7 @@
 //! One light is picked per shading point in proportion to its power.
 
 use crate::distribution::{Distribution1D, Distribution2D};
-use crate::geometry::Primitive;
+use crate::geometry::{OFFSET_SCALE, Primitive};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
 
@@ -213,14 +213,14 @@ fn sample_area(prim: &Primitive, u: Vec2) -> Option<(Vec3, Vec3, f32)> {
     match *prim {
         Primitive::Quad { corner, edge1, edge2 } => {
             let q = corner + u.x * edge1 + u.y * edge2;
-            Some((q, edge1.cross(edge2).normalize(), 1.5e-5 * (corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element())))
+            Some((q, edge1.cross(edge2).normalize(), OFFSET_SCALE * (corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element())))
         }
         Primitive::Triangle([a, b, c]) => {
             // Uniform barycentrics by the square-root map.
             let s = u.x.sqrt();
             let (b1, b2) = (1.0 - s, u.y * s);
             let q = a * (1.0 - b1 - b2) + b * b1 + c * b2;
-            Some((q, (b - a).cross(c - a).normalize(), 1.5e-5 * a.abs().max(b.abs()).max(c.abs()).max_element()))
+            Some((q, (b - a).cross(c - a).normalize(), OFFSET_SCALE * a.abs().max(b.abs()).max(c.abs()).max_element()))
         }
         Primitive::Sphere { .. } | Primitive::Cylinder { .. } => None,
     }
