@@ -28,8 +28,9 @@ macro_rules! out {
 
 /// A Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
 ///
-/// `lobe render` turns a scene file (TOML) or an OBJ into an EXR; `lobe brdf` measures and
-/// draws the BRDF.
+/// `lobe render` turns a scene file (TOML) or an OBJ into an EXR; `figures`, `reference`,
+/// `compare` and `converge` regenerate the paper's figures and check renders by statistics;
+/// `lobe brdf` measures and draws the BRDF. README.md has the scene format.
 #[derive(Parser)]
 #[command(name = "lobe", version, about)]
 struct Cli {
