@@ -195,6 +195,15 @@ pub fn parse_override(s: &str) -> Result<(Vec<String>, toml::Value)> {
     Ok((path, value))
 }
 
+/// Applies `-D` overrides to a parsed scene table and reads the result as a scene file;
+/// `what` names the scene in the error.
+fn file_with_overrides(mut table: toml::Table, overrides: &[(Vec<String>, toml::Value)], what: &str) -> Result<SceneFile> {
+    for (key, value) in overrides {
+        apply_override(&mut table, key, value.clone())?;
+    }
+    table.try_into().map_err(|e| anyhow!("{what}: {e}"))
+}
+
 fn apply_override(table: &mut toml::Table, path: &[String], value: toml::Value) -> Result<()> {
     let (last, parents) = path.split_last().expect("non-empty key path");
     let mut t = table;
@@ -223,11 +232,8 @@ impl Scene {
         let file: SceneFile = if overrides.is_empty() {
             toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?
         } else {
-            let mut table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-            for (key, value) in overrides {
-                apply_override(&mut table, key, value.clone())?;
-            }
-            table.try_into().map_err(|e| anyhow!("{} (after -D overrides): {e}", path.display()))?
+            let table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            file_with_overrides(table, overrides, &format!("{} (after -D overrides)", path.display()))?
         };
         Self::from_file(file, path.parent().unwrap_or(Path::new("."))).with_context(|| format!("{}", path.display()))
     }

@@ -261,11 +261,8 @@ radiance = 15.0
 "#,
         eye.x, eye.y, eye.z, center.x, center.y, center.z, abs.display().to_string(), corner.x, corner.y, corner.z, e1.x, e1.y, e1.z, e2.x, e2.y, e2.z
     );
-    let mut table: toml::Table = toml::from_str(&text).expect("the default scene is valid TOML");
-    for (key, value) in overrides {
-        super::apply_override(&mut table, key, value.clone())?;
-    }
-    let file: super::SceneFile = table.try_into().map_err(|e| anyhow!("{} (default scene after -D overrides): {e}", path.display()))?;
+    let table: toml::Table = toml::from_str(&text).expect("the default scene is valid TOML");
+    let file = super::file_with_overrides(table, overrides, &format!("{} (default scene after -D overrides)", path.display()))?;
     super::Scene::from_file(file, Path::new(".")).with_context(|| format!("{}", path.display()))
 }
 

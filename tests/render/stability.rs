@@ -111,14 +111,9 @@ fn the_mixture_is_never_far_behind_and_never_worst() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reference").join(format!("{}.exr", r.name));
         let reference = lobe::output::read_image(&path).unwrap().rgb;
         let eff = |sampling: &str| {
-            let extra = [
-                format!("film.width={}", r.width),
-                format!("film.height={}", r.height),
-                "render.spp=64".to_string(),
-                "render.seed=3".to_string(),
-                format!("render.sampling=\"{sampling}\""),
-            ];
-            let film = render_film(&lobe::figures::load(r.path, r.text, r.overrides, &extra).unwrap(), 2);
+            let mut scene = r.scene(64, 3).unwrap();
+            scene.settings.sampling = lobe::brdf::Sampling::from_name(sampling).unwrap();
+            let film = render_film(&scene, 2);
             1.0 / (errors(&film.mean(), &reference).0 * film.rays as f64)
         };
         let (mis, lobe, cosine) = (eff("mis"), eff("lobe"), eff("cosine"));
