@@ -4,7 +4,7 @@
 //! against light sampling when a BRDF sample found it); sample one light by power and trace a
 //! shadow ray (weighted against BRDF sampling); sample the BRDF with the scene's strategy
 //! (`mis`, `lobe` or `cosine`, the BRDF module's one-sample mixture) for the next direction;
-//! Russian roulette from the `RR_DEPTH`-th interaction on. `max_bounces` counts surface
+//! Russian roulette from the `rr_depth`-th interaction on (`RR_DEPTH` by default). `max_bounces` counts surface
 //! interactions: 1 is direct lighting only.
 
 use crate::scene::Scene;
@@ -12,7 +12,7 @@ use glam::{Vec2, Vec3};
 use rand::Rng;
 use rand_pcg::Pcg32;
 
-/// Interactions before Russian roulette may end a path (pbrt-v4 uses the same depth).
+/// Interactions before Russian roulette may end a path, by default (pbrt-v4 uses the same depth).
 pub const RR_DEPTH: u32 = 3;
 
 /// Random numbers for one sample of one pixel, seeded from (seed, pixel, sample index) alone,
@@ -116,8 +116,8 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
                 let e = sp.material.eval(wo, wi, settings.sampling);
                 if e.f != Vec3::ZERO {
                     out.rays += 1;
-                    let tmax = if ls.distance.is_finite() { ls.distance * (1.0 - 1e-5) - ls.offset } else { f32::INFINITY };
-                    if !scene.accel.occluded(hit.spawn_origin(ls.wi), ls.wi, tmax) {
+                    let (so, sd, tmax) = ls.shadow_ray(&hit);
+                    if !scene.accel.occluded(so, sd, tmax) {
                         l += beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
                     }
                 }
@@ -135,7 +135,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
         (o, d) = (hit.spawn_origin(wi), wi);
         depth += 1;
         // Roulette.
-        if depth >= RR_DEPTH {
+        if depth >= settings.rr_depth {
             let q = beta.max_element().min(0.95);
             if sampler.get1() >= q {
                 break;

@@ -134,3 +134,54 @@ fn direct_lighting_matches_a_quadrature_over_the_light() {
     check("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 50.0\nnv = 50.0");
     check("type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 20.0\nnv = 200.0");
 }
+
+/// A shadow ray from a surface with large coordinates (so a large lift off it) to a light in
+/// plain view must reach the light. It once kept the direction from the unlifted point and
+/// hit the light itself short of its end: 41 % of the light samples on a 16 m ground quad
+/// came back shadowed, and the peers' renders of the bench scenes showed it.
+#[test]
+fn shadow_rays_from_large_surfaces_reach_the_light() {
+    for size in [16.0f32, 1000.0] {
+        let s = scene(&format!(
+            r#"
+[camera]
+position = [0.0, 1.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 40.0
+[film]
+width = 8
+height = 8
+[materials.m]
+type = "lambert"
+rd = 0.5
+[[shapes]]
+type = "quad"
+corner = [{lo}, 0.0, {hi}]
+edge1 = [{size}, 0.0, 0.0]
+edge2 = [0.0, 0.0, -{size}]
+material = "m"
+[[lights]]
+type = "quad"
+corner = [-1.0, 4.0, -1.0]
+edge1 = [2.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, 2.0]
+radiance = 10.0
+"#,
+            lo = -size / 2.0,
+            hi = size / 2.0
+        ));
+        let ground = s.accel.primitives.iter().position(|p| matches!(p, Primitive::Quad { edge1, .. } if edge1.x == size)).unwrap();
+        let mut sampler = lobe::integrator::Sampler::new(1, 2, 3);
+        let mut shadowed = 0;
+        for k in 0..2000 {
+            let p = Vec3::new(-3.0 + 6.0 * sampler.get1(), 0.0, -3.0 + 6.0 * sampler.get1());
+            let o = p + Vec3::Y;
+            let hit = s.accel.primitives[ground].hit(o, -Vec3::Y, 1.0);
+            let ls = s.lights.sample(hit.p, sampler.get1(), sampler.get2(), &s.accel.primitives).expect("one light, in view");
+            let (so, d, tmax) = ls.shadow_ray(&hit);
+            shadowed += s.accel.occluded(so, d, tmax) as u32;
+            assert!(tmax > 0.0, "sample {k}");
+        }
+        assert_eq!(shadowed, 0, "ground of {size} m: {shadowed} of 2000 shadow rays stopped short of the light");
+    }
+}
