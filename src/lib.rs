@@ -4,10 +4,12 @@
 //! (primitives in one BVH) → [`shading`] (frames) → [`integrator`] (paths, using [`brdf`],
 //! [`lights`], [`sampling`]) → [`render`] (tiles, passes) → [`film`] → [`output`] (EXR, PNG).
 //! Beside them: [`quadrature`] and [`albedo`], the deterministic reference every BRDF and
-//! furnace test compares against, and [`plot`], a picture of a lobe.
+//! furnace test compares against, [`plot`], a picture of a lobe, and [`bench`],
+//! the measurements behind `lobe bench`.
 
 pub mod accel;
 pub mod albedo;
+pub mod bench;
 pub mod brdf;
 pub mod compare;
 pub mod converge;

@@ -58,6 +58,11 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
     },
+    /// Measure speed on the benchmark scenes (scenes/bench/): BVH build time, closest-hit and
+    /// shadow rays per second, path-tracing samples per second (Lambert and glossy variants),
+    /// bytes per triangle, 1-thread against all-threads scaling. docs/performance.md has the
+    /// figures and the peers' beside them.
+    Bench(BenchArgs),
     /// Regenerate the stored references (reference/*.exr with variance, references.toml).
     Reference {
         /// Required: references change only when asked.
@@ -428,6 +433,90 @@ fn compare(args: CompareArgs) -> Result<bool> {
     Ok(c.passed())
 }
 
+#[derive(Args)]
+struct BenchArgs {
+    /// Only these scenes, comma-separated (cornell, spheres, bunny, big).
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+    /// Samples per pixel of the path-tracing runs, instead of the scenes' own (64).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Samples per pixel of the thread-scaling runs.
+    #[arg(long, default_value_t = 4)]
+    scaling_spp: u32,
+    /// Camera rays per pixel in the closest-hit and shadow ray batches.
+    #[arg(long, default_value_t = 4)]
+    rays_spp: u32,
+    /// Threads for the all-threads figures (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// The bench scenes' directory.
+    #[arg(long, default_value = "scenes/bench")]
+    dir: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Write each scene's triangles and incoherent rays here, as f32 (for bench/peers/).
+    #[arg(long)]
+    dump: Option<PathBuf>,
+    /// Only write the generated meshes (scenes/bench/generated/) and stop.
+    #[arg(long)]
+    generate: bool,
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    use lobe::bench;
+    if args.generate {
+        for path in bench::generate_meshes(&args.dir.join("generated"))? {
+            eprintln!("wrote {}", path.display());
+        }
+        return Ok(());
+    }
+    check_names(&args.only, bench::SCENES.iter().map(|s| s.0))?;
+    if args.spp == Some(0) || args.scaling_spp == 0 || args.rays_spp == 0 || args.threads == Some(0) {
+        bail!("--spp, --scaling-spp, --rays-spp and --threads must be at least 1");
+    }
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let plan = bench::Plan {
+        dir: args.dir,
+        only: args.only,
+        spp: args.spp,
+        scaling_spp: args.scaling_spp,
+        threads,
+        rays_spp: args.rays_spp,
+        dump: args.dump,
+    };
+    let reports = bench::run(&plan, &|what| eprintln!("bench: {what}"))?;
+    if args.json {
+        out!("{}", serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "scenes": reports }))?);
+        return Ok(());
+    }
+    out!("{threads} threads; rays in Mrays/s; path tracing in M samples/s at each scene's own size and spp");
+    out!(
+        "{:<8} {:>9} {:>8} {:>8} {:>8} {:>9} {:>10} {:>7} {:>8} {:>8} {:>8} {:>8}",
+        "scene", "triangles", "B/tri", "build1 s", "buildN s", "coherent", "incoherent", "shadow", "lambert", "glossy", "lambert s", "scaling"
+    );
+    for r in &reports {
+        let path = |v: usize| r.variants.get(v).map_or(0.0, |v| v.path.samples_per_second / 1e6);
+        out!(
+            "{:<8} {:>9} {:>8} {:>8.3} {:>8.3} {:>9.1} {:>10.1} {:>7.1} {:>8.2} {:>8.2} {:>8.2} {:>7.1}%",
+            r.scene,
+            r.triangles,
+            r.bytes_per_triangle.map_or("-".into(), |b| format!("{b:.1}")),
+            r.build_seconds_1_thread,
+            r.build_seconds_all_threads,
+            r.coherent.mrays_per_second,
+            r.incoherent.mrays_per_second,
+            r.shadow.mrays_per_second,
+            path(0),
+            path(1),
+            r.variants.first().map_or(0.0, |v| v.path.seconds),
+            100.0 * r.scaling_efficiency
+        );
+    }
+    Ok(())
+}
+
 fn check_names<'a>(asked: &[String], known: impl Iterator<Item = &'a str> + Clone) -> Result<()> {
     for name in asked {
         if !known.clone().any(|k| k == name) {
@@ -440,6 +529,7 @@ fn check_names<'a>(asked: &[String], known: impl Iterator<Item = &'a str> + Clon
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render(args),
+        Command::Bench(args) => bench(args),
         Command::Figures { out, quick, only } => {
             check_names(&only, lobe::figures::FIGURES.iter().map(|f| f.name))?;
             for m in lobe::figures::render_figures(&out, quick, &only)? {

@@ -48,6 +48,8 @@ pub struct FilmDesc {
 pub struct RenderDesc {
     pub spp: u32,
     pub max_bounces: u32,
+    /// Interactions before Russian roulette may end a path; at least `max_bounces` turns it off.
+    pub rr_depth: u32,
     /// A name of `Sampling::ALL`, checked when the scene is loaded.
     pub sampling: String,
     pub seed: u64,
@@ -57,7 +59,7 @@ pub struct RenderDesc {
 
 impl Default for RenderDesc {
     fn default() -> Self {
-        Self { spp: 64, max_bounces: 8, sampling: "mis".into(), seed: 0, clamp: None }
+        Self { spp: 64, max_bounces: 8, rr_depth: crate::integrator::RR_DEPTH, sampling: "mis".into(), seed: 0, clamp: None }
     }
 }
 

@@ -55,6 +55,7 @@ pub struct Settings {
     pub height: u32,
     pub spp: u32,
     pub max_bounces: u32,
+    pub rr_depth: u32,
     pub sampling: Sampling,
     pub seed: u64,
     pub clamp: Option<f32>,
@@ -310,7 +311,7 @@ fn settings(file: &SceneFile) -> Result<Settings> {
     let sampling = Sampling::from_name(&r.sampling).ok_or_else(|| {
         anyhow!("render.sampling = \"{}\": expected one of {}", r.sampling, Sampling::names().collect::<Vec<_>>().join(", "))
     })?;
-    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, sampling, seed: r.seed, clamp: r.clamp })
+    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, rr_depth: r.rr_depth, sampling, seed: r.seed, clamp: r.clamp })
 }
 
 /// Refuses a film before anything is allocated for it.

@@ -1,0 +1,124 @@
+"""Renders every bench scene and variant with lobe and the peers, on this machine, in one run,
+and prints their times side by side (see run.sh, which sets up the peers first).
+
+    python compare.py [--runs N] [--only cornell,bunny] [--no-scalar] [--no-cycles]
+
+Every renderer gets the same scene (scene.py reads lobe's TOML), camera, film, spp, path
+length and box filter. Times are render time only, medians of N runs (lobe: `render_seconds`
+of `lobe render --stats`; Mitsuba: see mitsuba_render.py; Cycles: see cycles_render.py).
+Beside each peer's time is the ratio of its image mean to lobe's: ~1.000 says the two
+rendered the same scene (Lambert variants; the glossy peers use a Beckmann lobe of matching
+width, not Ashikhmin–Shirley, so their means differ by design). Results go to
+target/peers/results.json."""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+OUT = os.path.join(ROOT, "target", "peers")
+LOBE = os.path.join(ROOT, "target", "release", "lobe")
+PY = sys.executable
+
+
+def run_json(cmd, env=None):
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=HERE)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{p.stderr[-2000:]}")
+    text = p.stdout.strip()
+    return json.loads(text if text.startswith("{\n") else text.splitlines()[-1])
+
+
+def image_mean(path):
+    import numpy as np
+    import mitsuba as mi
+    return float(np.array(mi.Bitmap(path))[..., :3].mean())
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--only", default="")
+    ap.add_argument("--no-scalar", action="store_true")
+    ap.add_argument("--no-cycles", action="store_true")
+    args = ap.parse_args()
+    os.makedirs(OUT, exist_ok=True)
+    only = [s for s in args.only.split(",") if s]
+    print("lobe bench (rays, BVH, memory) ...", file=sys.stderr)
+    bench = run_json([LOBE, "bench", "--json", "--dump", OUT, "--dir", os.path.join(ROOT, "scenes", "bench")]
+                     + (["--only", ",".join(only)] if only else []))
+    import mitsuba as mi
+    mi.set_variant("scalar_rgb")
+    results = {"threads": bench["threads"], "scenes": []}
+    for sc in bench["scenes"]:
+        name, file = sc["scene"], sc["file"]
+        emb = run_json([PY, "embree_rays.py", OUT, name])
+        entry = {"scene": name, "lobe_bench": sc, "embree": emb, "variants": []}
+        for v in sc["variants"]:
+            defs = sum((["-D", d] for d in v["overrides"]), [])
+            tag = f"{name}-{v['name']}"
+            print(f"{tag}: lobe", file=sys.stderr)
+            lobe_exr, stats = os.path.join(OUT, f"{tag}-lobe.exr"), os.path.join(OUT, f"{tag}-lobe.json")
+            times = []
+            for k in range(args.runs):
+                subprocess.run([LOBE, "render", file, "-o", lobe_exr, "--stats", stats, "--seed", str(k)] + defs,
+                               check=True, capture_output=True)
+                with open(stats) as f:
+                    times.append(json.load(f)["render_seconds"])
+            row = {"variant": v["name"], "lobe_seconds": statistics.median(times), "lobe_runs": times}
+            base = image_mean(lobe_exr)
+            peers = [("mitsuba_llvm", [PY, "mitsuba_render.py", "llvm_ad_rgb", file], args.runs)]
+            if not args.no_scalar:
+                peers.append(("mitsuba_scalar", [PY, "mitsuba_render.py", "scalar_rgb", file], 1))
+            if not args.no_cycles:
+                peers.append(("cycles", [PY, "cycles_render.py", file], 1))
+            for peer, cmd, runs in peers:
+                print(f"{tag}: {peer}", file=sys.stderr)
+                exr = os.path.join(OUT, f"{tag}-{peer}.exr")
+                cmd = cmd + [exr, str(runs)] + defs
+                try:
+                    r = run_json(cmd)
+                except (RuntimeError, json.JSONDecodeError) as e:
+                    print(f"{tag}: {peer} failed: {e}", file=sys.stderr)
+                    continue
+                row[peer] = {"seconds": r["seconds"], "runs": r["runs"], "mean_ratio": image_mean(exr) / base}
+            entry["variants"].append(row)
+        results["scenes"].append(entry)
+    with open(os.path.join(OUT, "results.json"), "w") as f:
+        json.dump(results, f, indent=2)
+    report(results)
+
+
+def report(results):
+    print(f"render seconds, {results['threads']} threads, 512x512, 64 spp, 8 path segments; "
+          "ratio = peer time / lobe time (> 1: lobe faster); mean = peer image mean / lobe's")
+    print(f"{'scene':<8} {'variant':<8} {'lobe':>7} {'mitsuba llvm':>13} {'ratio':>6} {'mean':>6} "
+          f"{'mitsuba scalar':>15} {'ratio':>6} {'cycles':>7} {'ratio':>6} {'mean':>6}")
+    for e in results["scenes"]:
+        for v in e["variants"]:
+            def cell(peer):
+                p = v.get(peer)
+                return (f"{p['seconds']:.2f}", f"{p['seconds'] / v['lobe_seconds']:.2f}", f"{p['mean_ratio']:.3f}") if p else ("-", "-", "-")
+            ml, ms, cy = cell("mitsuba_llvm"), cell("mitsuba_scalar"), cell("cycles")
+            print(f"{e['scene']:<8} {v['variant']:<8} {v['lobe_seconds']:>7.2f} {ml[0]:>13} {ml[1]:>6} {ml[2]:>6} "
+                  f"{ms[0]:>15} {ms[1]:>6} {cy[0]:>7} {cy[1]:>6} {cy[2]:>6}")
+    print()
+    print(f"{'scene':<8} {'triangles':>9} {'lobe build s':>12} {'embree build s':>14} {'lobe Mrays/s 1 thread':>22} "
+          f"{'embree Mrays/s 1 thread':>24} {'hits lobe/embree':>17}")
+    for e in results["scenes"]:
+        b, m = e["lobe_bench"], e["embree"]
+        inc = b["incoherent_1_thread"]
+        print(f"{e['scene']:<8} {b['triangles']:>9} {b['build_seconds_all_threads']:>12.3f} {m['build_seconds']:>14.3f} "
+              f"{inc['mrays_per_second']:>22.2f} {m['mrays_per_second_1_thread']:>24.2f} {inc['hits']:>8}/{m['hits']:<8}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "--report":
+        with open(os.path.join(OUT, "results.json")) as f:
+            report(json.load(f))
+    else:
+        main()

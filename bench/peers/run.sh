@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# lobe beside Mitsuba 3 (llvm_ad_rgb and scalar_rgb), Cycles (bpy) and Embree (embreex) on the
+# bench scenes, on this machine, in one run:
+#
+#   bash bench/peers/run.sh                  # everything: ~20 min on 2 cores
+#   bash bench/peers/run.sh --only bunny --no-scalar
+#
+# Installs the peers from PyPI into target/peers-venv (once). Mitsuba's llvm variant needs a
+# shared libLLVM: Debian 12's LLVM 14 and 15 abort on AVX-512 machines ("Cannot select ...
+# fminimum"), LLVM 19 works (`apt-get install libllvm19`); set DRJIT_LIBLLVM_PATH to use
+# another. Prints the tables of docs/performance.md; results in target/peers/results.json.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+venv=target/peers-venv
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install -q mitsuba==3.9.1 embreex==4.4.0.post1 numpy==1.26.4
+    "$venv/bin/pip" install -q bpy==5.0.1 || echo "bpy (Cycles) did not install; run with --no-cycles" >&2
+fi
+if [ -z "${DRJIT_LIBLLVM_PATH:-}" ]; then
+    for lib in /usr/lib/x86_64-linux-gnu/libLLVM.so.19.1 /usr/lib/x86_64-linux-gnu/libLLVM-19.so; do
+        [ -e "$lib" ] && export DRJIT_LIBLLVM_PATH="$lib" && break
+    done
+fi
+[ -n "${DRJIT_LIBLLVM_PATH:-}" ] || echo "no libLLVM 19 found: Mitsuba's llvm variant may abort (apt-get install libllvm19)" >&2
+cargo build --release --quiet
+./target/release/lobe bench --generate
+exec "$venv/bin/python" bench/peers/compare.py "$@"
