@@ -28,12 +28,14 @@ impl Accel {
     /// its index in the input.
     pub fn build(primitives: &[Primitive]) -> (Self, Vec<u32>) {
         let start = Instant::now();
-        let bvh = if primitives.is_empty() {
+        let mut bvh = if primitives.is_empty() {
             CwBvh::default()
         } else {
             build_cwbvh(primitives, BvhBuildParams::medium_build(), &mut Duration::default())
         };
-        let order = bvh.primitive_indices.clone();
+        // Traversal indexes the reordered primitives directly, so the BVH's own index map is
+        // not kept: 4 bytes a primitive.
+        let order = std::mem::take(&mut bvh.primitive_indices);
         let primitives = order.iter().map(|&i| primitives[i as usize]).collect();
         let accel = Accel { bvh, primitives, build_seconds: start.elapsed().as_secs_f64() };
         (accel, order)
@@ -65,11 +67,9 @@ impl Accel {
         })
     }
 
-    /// Bytes held by the BVH nodes, the index map and the primitives.
+    /// Bytes held by the BVH nodes and the primitives.
     pub fn memory_bytes(&self) -> usize {
-        std::mem::size_of_val(self.bvh.nodes.as_slice())
-            + std::mem::size_of_val(self.bvh.primitive_indices.as_slice())
-            + self.primitives.len() * std::mem::size_of::<Primitive>()
+        std::mem::size_of_val(self.bvh.nodes.as_slice()) + self.primitives.len() * std::mem::size_of::<Primitive>()
     }
 }
 

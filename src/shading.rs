@@ -71,7 +71,7 @@ impl Scene {
         let shape = &self.shapes[self.primitive_shape[prim as usize] as usize];
         let material = self.materials[shape.material as usize];
         let mesh = shape.mesh.map(|m| &self.meshes[m as usize]);
-        let triangle = mesh.map(|m| m.triangles[self.primitive_local[prim as usize] as usize]);
+        let triangle = mesh.filter(|m| !m.triangles.is_empty()).map(|m| m.triangles[self.primitive_local[prim as usize] as usize]);
         let bary = |values: &[Vec3], t: [u32; 3]| {
             values[t[0] as usize] * (1.0 - hit.uv.x - hit.uv.y) + values[t[1] as usize] * hit.uv.x + values[t[2] as usize] * hit.uv.y
         };

@@ -82,7 +82,8 @@ pub struct Shape {
     pub mesh: Option<u32>,
 }
 
-/// Per-vertex shading data of a mesh; `normals` or `tangents` is empty when absent.
+/// Per-vertex shading data of a mesh; `normals` or `tangents` is empty when absent, and
+/// `triangles` (vertex indices) is empty when both are.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
     pub triangles: Vec<[u32; 3]>,
@@ -97,7 +98,9 @@ pub struct Scene {
     pub shapes: Vec<Shape>,
     pub meshes: Vec<Mesh>,
     pub accel: Accel,
-    /// Per primitive in BVH order: its shape, and its triangle index within the shape's mesh.
+    /// Per primitive in BVH order: its shape, and its triangle index within the shape's mesh —
+    /// the latter only when some mesh keeps per-vertex data (empty otherwise: a flat-shaded
+    /// scene needs no index to find a vertex).
     pub primitive_shape: Vec<u32>,
     pub primitive_local: Vec<u32>,
     pub lights: Lights,
@@ -149,6 +152,7 @@ impl Builder {
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
         let lights = Lights::new(area, environment, &accel.primitives, radius);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
+        let vertex_data = self.meshes.iter().any(|m| !m.triangles.is_empty());
         Scene {
             camera,
             settings,
@@ -156,7 +160,11 @@ impl Builder {
             shapes: self.shapes,
             meshes: self.meshes,
             primitive_shape: order.iter().map(|&i| self.primitive_shape[i as usize]).collect(),
-            primitive_local: order.iter().map(|&i| self.primitive_local[i as usize]).collect(),
+            primitive_local: if vertex_data {
+                order.iter().map(|&i| self.primitive_local[i as usize]).collect()
+            } else {
+                Vec::new()
+            },
             accel,
             lights,
             triangles,
@@ -286,7 +294,7 @@ impl Scene {
     /// Bytes held by geometry, BVH and shading data.
     pub fn memory_bytes(&self) -> usize {
         self.accel.memory_bytes()
-            + 8 * self.primitive_shape.len()
+            + 4 * (self.primitive_shape.len() + self.primitive_local.len())
             + self.meshes.iter().map(|m| 12 * m.triangles.len() + 12 * (m.normals.len() + m.tangents.len())).sum::<usize>()
     }
 }

@@ -205,6 +205,9 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
         let tangent = rule.unwrap_or(if has_uvs { TangentRule::Uv } else { TangentRule::Around(Vec3::Y) });
         let rotation = rot.map_or(rotation, |deg| Vec2::new(deg.to_radians().cos(), deg.to_radians().sin()));
         b.add_shape(Shape { material: mat, tangent, rotation, mesh: Some(mesh_index) });
+        if normals.is_empty() && tangents.is_empty() {
+            triangles = Vec::new(); // flat and untextured: nothing to look up per vertex
+        }
         b.meshes.push(Mesh { triangles, normals, tangents });
     }
     if skipped > 0 {
