@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates docs/accuracy/: `lobe converge` on every stored reference, every strategy,
-# and a table of efficiencies (docs/accuracy/efficiency.csv). About 5 minutes on 2 cores.
+# and a table of efficiencies (docs/accuracy/efficiency.csv); then the default strategy with
+# each sampler, independent against Sobol (docs/accuracy/samplers/, samplers.csv). About
+# 8 minutes on 2 cores.
 # Usage: bash docs/accuracy.sh   (from the repository root)
 set -euo pipefail
 cargo build --release --quiet
@@ -8,15 +10,16 @@ lobe=target/release/lobe
 out=docs/accuracy
 strategies=cosine,lobe,mis-half,mis-fresnel,mis-albedo
 spp=4,16,64,256,1024
+samplers=independent
+sub=
 run() { # name scene [overrides...]
   local name=$1 scene=$2; shift 2
   local defs=()
   for d in "$@"; do defs+=(-D "$d"); done
-  "$lobe" converge "$scene" --reference "reference/$name.exr" --strategies "$strategies" --spp "$spp" \
-    -o "$out/$name" "${defs[@]}" | tail -n +2 | sed "s/^/$name,/"
+  "$lobe" converge "$scene" --reference "reference/$name.exr" --strategies "$strategies" --samplers "$samplers" \
+    --spp "$spp" -o "$out/$sub$name" "${defs[@]}" | tail -n +2 | sed "s/^/$name,/"
 }
-{
-  echo "reference,strategy,efficiency_at_1024_spp"
+all() {
   run fig1 scenes/fig1.toml
   run fig2 scenes/fig2.toml
   run fig3-near-normal scenes/fig3.toml
@@ -26,5 +29,9 @@ run() { # name scene [overrides...]
   run fig6 scenes/fig6.toml
   run furnace scenes/test/furnace.toml
   run direct scenes/test/direct.toml
-} > "$out/efficiency.csv"
+}
+{ echo "reference,strategy,efficiency_at_1024_spp"; all; } > "$out/efficiency.csv"
 cat "$out/efficiency.csv"
+strategies=mis samplers=independent,sobol sub=samplers/
+{ echo "reference,strategy_and_sampler,efficiency_at_1024_spp"; all; } > "$out/samplers.csv"
+cat "$out/samplers.csv"

@@ -7,7 +7,7 @@
 
 use crate::accel::Accel;
 use crate::geometry::Primitive;
-use crate::integrator::Sampler;
+use crate::sampler::{Sampler, SamplerKind};
 use crate::render::{self, Options};
 use crate::sampling::sample_cosine_hemisphere;
 use crate::scene::Scene;
@@ -122,7 +122,7 @@ pub fn primary_rays(scene: &Scene, spp: u32) -> Vec<Ray> {
             for y in ty..(ty + render::TILE).min(s.height) {
                 for x in tx..(tx + render::TILE).min(s.width) {
                     for k in 0..spp {
-                        let mut sampler = Sampler::new(1, (y * s.width + x) as u64, k as u64);
+                        let mut sampler = Sampler::new(SamplerKind::Independent, 1, (y * s.width + x) as u64, k as u64);
                         let d = scene.camera.direction(Vec2::new(x as f32, y as f32) + sampler.get2(), s.width, s.height);
                         rays.push(Ray { o: scene.camera.position, d, tmax: f32::INFINITY });
                     }
@@ -149,7 +149,7 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
     let mut bounce = Vec::with_capacity(hits.len());
     let mut shadow = Vec::with_capacity(hits.len());
     for (i, hit, d) in hits {
-        let mut sampler = Sampler::new(2, i as u64, 0);
+        let mut sampler = Sampler::new(SamplerKind::Independent, 2, i as u64, 0);
         let n = if hit.ng.dot(d) < 0.0 { hit.ng } else { -hit.ng };
         let wi = Frame::from_normal(n).to_world(sample_cosine_hemisphere(sampler.get2()));
         bounce.push(Ray { o: hit.spawn_origin(wi), d: wi, tmax: f32::INFINITY });
@@ -369,6 +369,75 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         });
     }
     Ok(reports)
+}
+
+/// Segment counts of the bumpy spheres of the growth sweep: ~1k, 10k, 100k, 1M and 2M
+/// triangles (1416 is the bench's own 2M-triangle mesh).
+const GROWTH_SEGMENTS: [u32; 5] = [32, 100, 316, 1000, 1416];
+/// Film sides of the pixel sweep.
+const GROWTH_SIDES: [u32; 4] = [128, 256, 512, 1024];
+/// Samples per pixel of the sweeps' path-tracing runs, unless the plan says otherwise.
+const GROWTH_SPP: u32 = 16;
+
+/// One point of `lobe bench --growth`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct GrowthPoint {
+    pub scene: String,
+    pub triangles: usize,
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub build_seconds: f64,
+    pub memory_bytes: usize,
+    pub incoherent: RayRate,
+    pub path: PathRate,
+}
+
+/// How the work grows: the `big` scene with its mesh at 1k to 2M triangles, and the `bunny`
+/// scene at 128² to 1024² pixels.
+pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> {
+    let generated = plan.dir.join("generated");
+    generate_meshes(&generated)?;
+    let spp = plan.spp.unwrap_or(GROWTH_SPP);
+    let spp_override = crate::scene::parse_override(&format!("render.spp={spp}"))?;
+    let mut points = Vec::new();
+    let measure = |name: String, scene: &Scene| -> Result<GrowthPoint> {
+        let primary = primary_rays(scene, plan.rays_spp);
+        let (bounce, _) = secondary_rays(scene, &primary);
+        let s = scene.settings;
+        Ok(GrowthPoint {
+            scene: name,
+            triangles: scene.triangles,
+            width: s.width,
+            height: s.height,
+            spp: s.spp,
+            build_seconds: scene.accel.build_seconds,
+            memory_bytes: scene.memory_bytes(),
+            incoherent: trace_rays(&scene.accel, &bounce, false, plan.threads, 3)?,
+            path: path_trace(scene, plan.threads)?,
+        })
+    };
+    let big = plan.dir.join("big.toml");
+    let text = std::fs::read_to_string(&big).with_context(|| format!("cannot read {}", big.display()))?;
+    for segments in GROWTH_SEGMENTS {
+        let file = if segments == 1416 { "bumpy-2m.obj".to_string() } else { format!("bumpy-{segments}.obj") };
+        let path = generated.join(&file);
+        if !path.exists() {
+            crate::output::write_atomically(&path, |tmp| write_sphere_obj(tmp, segments, 0.02).with_context(|| format!("cannot write {}", path.display())))?;
+        }
+        progress(&format!("growth: {file}"));
+        let scene = Scene::parse(&text.replace("generated/bumpy-2m.obj", &format!("generated/{file}")), &big, std::slice::from_ref(&spp_override))?;
+        points.push(measure(format!("big/{file}"), &scene)?);
+    }
+    let bunny = plan.dir.join("bunny.toml");
+    for side in GROWTH_SIDES {
+        progress(&format!("growth: bunny at {side}²"));
+        let film = [format!("film.width={side}"), format!("film.height={side}")].map(|d| crate::scene::parse_override(&d));
+        let [w, h] = film;
+        let scene = Scene::load(&bunny, &[w?, h?, spp_override.clone()])?;
+        points.push(measure("bunny".into(), &scene)?);
+    }
+    Ok(points)
 }
 
 #[cfg(test)]

@@ -11,6 +11,9 @@ use std::path::Path;
 #[derive(Clone, Debug)]
 pub struct Point {
     pub strategy: String,
+    pub sampler: String,
+    /// The chart's name for the curve: the strategy, and the sampler when several are compared.
+    pub label: String,
     pub spp: u32,
     pub seconds: f64,
     pub rays: u64,
@@ -48,52 +51,64 @@ pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> (f64, f64, f64) {
     (rel / n, (se / n).sqrt(), p999)
 }
 
-/// Renders the scene (at the reference's resolution, seed `seed`) for each strategy and spp.
-pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, strategies: &[&str], spps: &[u32], seed: u64) -> Result<Vec<Point>> {
+/// Renders the scene (at the reference's resolution, seed `seed`) for each strategy, sampler
+/// (none named: the scene's own) and spp.
+pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, strategies: &[&str], samplers: &[&str], spps: &[u32], seed: u64) -> Result<Vec<Point>> {
     let text = std::fs::read_to_string(scene_path).with_context(|| format!("cannot read {}", scene_path.display()))?;
     let mut points = Vec::new();
     for &strategy in strategies {
-        for &spp in spps {
-            let mut all = Vec::new();
-            for o in overrides.iter().cloned().chain([
-                format!("film.width={}", reference.width),
-                format!("film.height={}", reference.height),
-                format!("render.spp={spp}"),
-                format!("render.seed={seed}"),
-                format!("render.sampling=\"{strategy}\""),
-            ]) {
-                all.push(parse_override(&o)?);
+        // No samplers named: the scene's own.
+        let choices: Vec<Option<&str>> = if samplers.is_empty() { vec![None] } else { samplers.iter().map(|&s| Some(s)).collect() };
+        for &sampler in &choices {
+            let label = match sampler {
+                Some(name) if samplers.len() > 1 => format!("{strategy} {name}"),
+                _ => strategy.to_string(),
+            };
+            for &spp in spps {
+                let mut all = Vec::new();
+                for o in overrides.iter().cloned().chain([
+                    format!("film.width={}", reference.width),
+                    format!("film.height={}", reference.height),
+                    format!("render.spp={spp}"),
+                    format!("render.seed={seed}"),
+                    format!("render.sampling=\"{strategy}\""),
+                ])
+                .chain(sampler.map(|name| format!("render.sampler=\"{name}\"")))
+                {
+                    all.push(parse_override(&o)?);
+                }
+                let scene = Scene::parse(&text, scene_path, &all)?;
+                let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
+                let (rel_mse, rmse, p999) = errors(&rendered.film.mean(), &reference.rgb);
+                let (strategy, sampler, label) = (strategy.to_string(), format!("{:?}", scene.settings.sampler).to_lowercase(), label.clone());
+                points.push(Point { strategy, sampler, label, spp, seconds: rendered.seconds, rays: rendered.film.rays, rel_mse, rmse, p999 });
             }
-            let scene = Scene::parse(&text, scene_path, &all)?;
-            let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
-            let (rel_mse, rmse, p999) = errors(&rendered.film.mean(), &reference.rgb);
-            points.push(Point { strategy: strategy.to_string(), spp, seconds: rendered.seconds, rays: rendered.film.rays, rel_mse, rmse, p999 });
         }
     }
     Ok(points)
 }
 
 pub fn write_csv(path: &Path, points: &[Point]) -> Result<()> {
-    let mut csv = String::from("strategy,spp,seconds,rays,rel_mse,rmse,p999_error,efficiency\n");
+    let mut csv = String::from("strategy,sampler,spp,seconds,rays,rel_mse,rmse,p999_error,efficiency\n");
     for p in points {
-        csv += &format!("{},{},{:.6},{},{:.6e},{:.6e},{:.6e},{:.6e}\n", p.strategy, p.spp, p.seconds, p.rays, p.rel_mse, p.rmse, p.p999, p.efficiency());
+        csv += &format!("{},{},{},{:.6},{},{:.6e},{:.6e},{:.6e},{:.6e}\n", p.strategy, p.sampler, p.spp, p.seconds, p.rays, p.rel_mse, p.rmse, p.p999, p.efficiency());
     }
     crate::output::write_atomically(path, |tmp| std::fs::write(tmp, csv).with_context(|| format!("cannot write {}", path.display())))
 }
 
-/// The efficiency of each strategy at its largest sample count.
+/// The efficiency of each curve (strategy, or strategy and sampler) at its largest sample count.
 pub fn final_efficiency<'a>(points: &'a [Point]) -> Vec<(&'a str, f64)> {
     let mut out: Vec<(&str, f64)> = Vec::new();
     for p in points {
-        match out.iter_mut().find(|(s, _)| *s == p.strategy) {
+        match out.iter_mut().find(|(s, _)| *s == p.label) {
             Some(e) => e.1 = p.efficiency(),
-            None => out.push((&p.strategy, p.efficiency())),
+            None => out.push((&p.label, p.efficiency())),
         }
     }
     out
 }
 
-/// A log–log chart of relMSE against seconds, one curve per strategy, to PNG and SVG.
+/// A log–log chart of relMSE against seconds, one curve per strategy (and sampler), to PNG and SVG.
 pub fn write_chart(png: &Path, svg: &Path, title: &str, points: &[Point]) -> Result<()> {
     crate::plot::register_font()?;
     const SIZE: (u32, u32) = (900, 600);
@@ -133,7 +148,7 @@ where
     let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
     for (k, (name, eff)) in final_efficiency(points).into_iter().enumerate() {
         let colour = colours[k % colours.len()];
-        let curve: Vec<(f64, f64)> = finite.iter().filter(|p| p.strategy == name).map(|p| (p.seconds, p.rel_mse)).collect();
+        let curve: Vec<(f64, f64)> = finite.iter().filter(|p| p.label == name).map(|p| (p.seconds, p.rel_mse)).collect();
         chart
             .draw_series(LineSeries::new(curve.clone(), colour.stroke_width(2)))?
             .label(format!("{name}: efficiency {eff:.3e}"))

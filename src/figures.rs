@@ -108,6 +108,9 @@ impl Reference {
             format!("film.height={}", self.height),
             format!("render.spp={spp}"),
             format!("render.seed={seed}"),
+            // Independent samples: the variance layer, and the z-tests against it, need each
+            // pixel's sample variance to estimate its error, which stratified samples overstate.
+            "render.sampler=\"independent\"".to_string(),
         ];
         load(self.path, self.text, self.overrides, &extra)
     }

@@ -8,43 +8,11 @@
 //! interactions: 1 is direct lighting only.
 
 use crate::scene::Scene;
-use glam::{Vec2, Vec3};
-use rand::Rng;
-use rand_pcg::Pcg32;
+use glam::Vec3;
+use crate::sampler::Sampler;
 
 /// Interactions before Russian roulette may end a path, by default (pbrt-v4 uses the same depth).
 pub const RR_DEPTH: u32 = 3;
-
-/// Random numbers for one sample of one pixel, seeded from (seed, pixel, sample index) alone,
-/// so an image does not depend on threads or tile order.
-///
-/// The whole triple is hashed into PCG's state. (Using the sample index as PCG's stream
-/// instead is a trap: streams started from one state differ by a small increment, so their
-/// first outputs are nearly equal — every sample of a pixel then landed on almost the same
-/// film position, which the furnace test caught at the sphere's silhouette.)
-pub struct Sampler(Pcg32);
-
-impl Sampler {
-    pub fn new(seed: u64, pixel: u64, sample: u64) -> Self {
-        let state = splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample)));
-        Sampler(Pcg32::new(state, 0xa02b_dbf7_bb3c_0a7))
-    }
-    #[inline]
-    pub fn get1(&mut self) -> f32 {
-        self.0.random()
-    }
-    #[inline]
-    pub fn get2(&mut self) -> Vec2 {
-        Vec2::new(self.0.random(), self.0.random())
-    }
-}
-
-fn splitmix64(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
-}
 
 /// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`.
 #[inline]

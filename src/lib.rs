@@ -23,6 +23,7 @@ pub mod output;
 pub mod plot;
 pub mod quadrature;
 pub mod render;
+pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod shading;

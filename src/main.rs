@@ -90,6 +90,9 @@ enum Command {
         /// Strategies, comma-separated: mis, mis-half, mis-fresnel, mis-albedo, lobe, cosine.
         #[arg(long, value_delimiter = ',', default_value = "cosine,lobe,mis")]
         strategies: Vec<String>,
+        /// Samplers to compare, comma-separated: sobol, independent (default: the scene's).
+        #[arg(long, value_delimiter = ',')]
+        samplers: Vec<String>,
         /// Sample counts, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16,32,64,128,256,512,1024")]
         spp: Vec<u32>,
@@ -462,6 +465,10 @@ struct BenchArgs {
     /// Only write the generated meshes (scenes/bench/generated/) and stop.
     #[arg(long)]
     generate: bool,
+    /// Instead: how the work grows with triangles (the big scene's mesh at 1k to 2M) and
+    /// with pixels (the bunny at 128² to 1024²), at 16 spp unless --spp says otherwise.
+    #[arg(long)]
+    growth: bool,
 }
 
 fn bench(args: BenchArgs) -> Result<()> {
@@ -486,6 +493,30 @@ fn bench(args: BenchArgs) -> Result<()> {
         rays_spp: args.rays_spp,
         dump: args.dump,
     };
+    if args.growth {
+        let points = bench::growth(&plan, &|what| eprintln!("bench: {what}"))?;
+        if args.json {
+            out!("{}", serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "growth": points }))?);
+            return Ok(());
+        }
+        out!("{threads} threads; incoherent closest-hit rays in Mrays/s; path tracing in M samples/s");
+        out!("{:<22} {:>9} {:>9} {:>4} {:>8} {:>8} {:>10} {:>9} {:>9}", "scene", "triangles", "pixels", "spp", "build s", "B/tri", "incoherent", "M smp/s", "render s");
+        for p in &points {
+            out!(
+                "{:<22} {:>9} {:>9} {:>4} {:>8.3} {:>8.1} {:>10.2} {:>9.2} {:>9.2}",
+                p.scene,
+                p.triangles,
+                format!("{}²", p.width),
+                p.spp,
+                p.build_seconds,
+                p.memory_bytes as f64 / p.triangles.max(1) as f64,
+                p.incoherent.mrays_per_second,
+                p.path.samples_per_second / 1e6,
+                p.path.seconds
+            );
+        }
+        return Ok(());
+    }
     let reports = bench::run(&plan, &|what| eprintln!("bench: {what}"))?;
     if args.json {
         out!("{}", serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "scenes": reports }))?);
@@ -543,8 +574,9 @@ fn run(cli: Cli) -> Result<()> {
             check_names(&only, lobe::figures::REFERENCES.iter().map(|r| r.name))?;
             lobe::figures::update_references(&dir, spp, &only)
         }
-        Command::Converge { scene, reference, strategies, spp, out, define, seed } => {
+        Command::Converge { scene, reference, strategies, samplers, spp, out, define, seed } => {
             check_names(&strategies, Sampling::names())?;
+            check_names(&samplers, lobe::sampler::SamplerKind::names())?;
             if spp.contains(&0) {
                 bail!("--spp 0: expected sample counts of at least 1");
             }
@@ -552,7 +584,8 @@ fn run(cli: Cli) -> Result<()> {
             output::check_writable(&out.join("converge.csv"))?;
             let reference_image = output::read_image(&reference)?;
             let names: Vec<&str> = strategies.iter().map(String::as_str).collect();
-            let points = lobe::converge::converge(&scene, &define, &reference_image, &names, &spp, seed)?;
+            let sampler_names: Vec<&str> = samplers.iter().map(String::as_str).collect();
+            let points = lobe::converge::converge(&scene, &define, &reference_image, &names, &sampler_names, &spp, seed)?;
             lobe::converge::write_csv(&out.join("converge.csv"), &points)?;
             let title = format!("{} against {}", scene.display(), reference.display());
             lobe::converge::write_chart(&out.join("converge.png"), &out.join("converge.svg"), &title, &points)?;

@@ -3,7 +3,8 @@
 //! count.
 
 use crate::film::{Film, Tile};
-use crate::integrator::{Sampler, trace};
+use crate::integrator::trace;
+use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -56,7 +57,7 @@ fn render_tile(scene: &Scene, (x0, y0, w, h): (u32, u32, u32, u32), samples: std
             let j = (y * w + x) as usize;
             let pixel = py as u64 * s.width as u64 + px as u64;
             for k in samples.clone() {
-                let mut sampler = Sampler::new(s.seed, pixel, k as u64);
+                let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64);
                 let film = Vec2::new(px as f32, py as f32) + sampler.get2();
                 let d = scene.camera.direction(film, s.width, s.height);
                 let p = trace(scene, scene.camera.position, d, &mut sampler);

@@ -52,6 +52,8 @@ pub struct RenderDesc {
     pub rr_depth: u32,
     /// A name of `Sampling::ALL`, checked when the scene is loaded.
     pub sampling: String,
+    /// A name of `SamplerKind::ALL`: where the random numbers come from.
+    pub sampler: String,
     pub seed: u64,
     /// Largest luminance a path sample may carry; none by default (clamping biases).
     pub clamp: Option<f32>,
@@ -59,7 +61,7 @@ pub struct RenderDesc {
 
 impl Default for RenderDesc {
     fn default() -> Self {
-        Self { spp: 64, max_bounces: 8, rr_depth: crate::integrator::RR_DEPTH, sampling: "mis".into(), seed: 0, clamp: None }
+        Self { spp: 64, max_bounces: 8, rr_depth: crate::integrator::RR_DEPTH, sampling: "mis".into(), sampler: "sobol".into(), seed: 0, clamp: None }
     }
 }
 

@@ -57,6 +57,7 @@ pub struct Settings {
     pub max_bounces: u32,
     pub rr_depth: u32,
     pub sampling: Sampling,
+    pub sampler: crate::sampler::SamplerKind,
     pub seed: u64,
     pub clamp: Option<f32>,
 }
@@ -319,7 +320,10 @@ fn settings(file: &SceneFile) -> Result<Settings> {
     let sampling = Sampling::from_name(&r.sampling).ok_or_else(|| {
         anyhow!("render.sampling = \"{}\": expected one of {}", r.sampling, Sampling::names().collect::<Vec<_>>().join(", "))
     })?;
-    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, rr_depth: r.rr_depth, sampling, seed: r.seed, clamp: r.clamp })
+    let sampler = crate::sampler::SamplerKind::from_name(&r.sampler).ok_or_else(|| {
+        anyhow!("render.sampler = \"{}\": expected one of {}", r.sampler, crate::sampler::SamplerKind::names().collect::<Vec<_>>().join(", "))
+    })?;
+    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, rr_depth: r.rr_depth, sampling, sampler, seed: r.seed, clamp: r.clamp })
 }
 
 /// Refuses a film before anything is allocated for it.

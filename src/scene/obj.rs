@@ -48,8 +48,8 @@ fn check_mtl_colours(obj: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Peak memory of loading and rendering an OBJ, per byte of it: 604 MB for the 76 MB,
-/// 2-million-triangle mesh of `scenes/big/make_mesh.py 1000` (README, "What lobe promises").
+/// Peak memory of loading and rendering an OBJ, per byte of it, rounded up: 604 MB for the
+/// 76 MB, 2-million-triangle mesh of `lobe bench --generate` (README, "What lobe promises").
 const PEAK_BYTES_PER_OBJ_BYTE: u64 = 8;
 
 /// Refuses an OBJ whose load would need more memory than `available` bytes, before reading it.

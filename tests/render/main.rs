@@ -13,8 +13,11 @@ use lobe::render::{Options, render};
 use lobe::scene::Scene;
 use std::path::Path;
 
+/// A test scene, with independent samples: the z-tests here estimate each pixel's error from
+/// its sample variance, which stratified (Sobol) samples overstate.
 pub fn scene(text: &str) -> Scene {
-    Scene::parse(text, Path::new("test.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"))
+    let independent = lobe::scene::parse_override("render.sampler=\"independent\"").unwrap();
+    Scene::parse(text, Path::new("test.toml"), &[independent]).unwrap_or_else(|e| panic!("{e:#}"))
 }
 
 pub fn render_film(scene: &Scene, threads: usize) -> Film {
