@@ -35,6 +35,8 @@ pub const GLOSSY: [&str; 5] = [
 
 /// A mesh `lobe bench --generate` writes into `scenes/bench/generated/`.
 pub struct GeneratedMesh {
+    /// The bench scene that uses it.
+    pub scene: &'static str,
     pub file: &'static str,
     /// Longitude segments; the mesh has 2 · segments · (segments / 2 − 1) triangles.
     segments: u32,
@@ -43,15 +45,16 @@ pub struct GeneratedMesh {
 }
 
 pub const MESHES: [GeneratedMesh; 2] = [
-    GeneratedMesh { file: "sphere-20k.obj", segments: 142, bump: 0.0 },
-    GeneratedMesh { file: "bumpy-2m.obj", segments: 1416, bump: 0.02 },
+    GeneratedMesh { scene: "spheres", file: "sphere-20k.obj", segments: 142, bump: 0.0 },
+    GeneratedMesh { scene: "big", file: "bumpy-2m.obj", segments: 1416, bump: 0.02 },
 ];
 
-/// Writes every generated mesh missing from `dir`; returns the paths written.
-pub fn generate_meshes(dir: &Path) -> Result<Vec<PathBuf>> {
+/// Writes the generated meshes of the scenes named in `scenes` (all when empty) that are
+/// missing from `dir`; returns the paths written.
+pub fn generate_meshes(dir: &Path, scenes: &[String]) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut written = Vec::new();
-    for m in &MESHES {
+    for m in MESHES.iter().filter(|m| scenes.is_empty() || scenes.iter().any(|s| s == m.scene)) {
         let path = dir.join(m.file);
         if !path.exists() {
             crate::output::write_atomically(&path, |tmp| {
@@ -298,7 +301,7 @@ pub struct Report {
 
 /// Runs the plan, one scene at a time; `progress` is told what is being measured.
 pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
-    generate_meshes(&plan.dir.join("generated"))?;
+    generate_meshes(&plan.dir.join("generated"), &plan.only)?;
     let mut reports = Vec::new();
     for (name, file) in SCENES {
         if !plan.only.is_empty() && !plan.only.iter().any(|o| o == name) {
@@ -397,7 +400,7 @@ pub struct GrowthPoint {
 /// scene at 128² to 1024² pixels.
 pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> {
     let generated = plan.dir.join("generated");
-    generate_meshes(&generated)?;
+    generate_meshes(&generated, &["big".to_string()])?;
     let spp = plan.spp.unwrap_or(GROWTH_SPP);
     let spp_override = crate::scene::parse_override(&format!("render.spp={spp}"))?;
     let mut points = Vec::new();

@@ -462,7 +462,8 @@ struct BenchArgs {
     /// Write each scene's triangles and incoherent rays here, as f32 (for bench/peers/).
     #[arg(long)]
     dump: Option<PathBuf>,
-    /// Only write the generated meshes (scenes/bench/generated/) and stop.
+    /// Only write the generated meshes (scenes/bench/generated/) of the --only scenes, or
+    /// of all, and stop.
     #[arg(long)]
     generate: bool,
     /// Instead: how the work grows with triangles (the big scene's mesh at 1k to 2M) and
@@ -474,7 +475,7 @@ struct BenchArgs {
 fn bench(args: BenchArgs) -> Result<()> {
     use lobe::bench;
     if args.generate {
-        for path in bench::generate_meshes(&args.dir.join("generated"))? {
+        for path in bench::generate_meshes(&args.dir.join("generated"), &args.only)? {
             eprintln!("wrote {}", path.display());
         }
         return Ok(());

@@ -166,3 +166,34 @@ fn compare_passes_an_image_against_itself_and_fails_a_different_one() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("differ in size"), "{}", stderr(&o));
 }
+
+/// `lobe bench` on the Cornell box (no generated mesh needed): the JSON has every measurement
+/// the docs quote, each a real positive figure, and `--dump` writes the triangles (its 16
+/// quads as 32) and one ray per incoherent ray measured.
+#[test]
+fn bench_reports_every_figure_and_dumps_rays() {
+    let dir = scratch("bench");
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/bench");
+    let dump = dir.join("dump");
+    let o = lobe(&["bench", "--only", "cornell", "--spp", "1", "--scaling-spp", "1", "--rays-spp", "1", "--json", "--dir", scenes, "--dump", dump.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &v["scenes"][0];
+    assert_eq!(r["scene"], "cornell");
+    assert_eq!((r["width"].as_u64(), r["height"].as_u64(), r["spp"].as_u64(), r["max_bounces"].as_u64()), (Some(512), Some(512), Some(1), Some(7)));
+    for key in ["coherent", "incoherent", "incoherent_1_thread", "shadow"] {
+        assert!(r[key]["mrays_per_second"].as_f64().unwrap() > 0.0, "{key}");
+        assert!(r[key]["hits"].as_u64().unwrap() > 0, "{key}");
+    }
+    assert_eq!(r["coherent"]["rays"].as_u64(), Some(512 * 512));
+    let names: Vec<&str> = r["variants"].as_array().unwrap().iter().map(|v| v["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["lambert", "glossy"]);
+    for variant in r["variants"].as_array().unwrap() {
+        assert!(variant["path"]["samples_per_second"].as_f64().unwrap() > 0.0);
+    }
+    assert!(r["scaling_efficiency"].as_f64().unwrap() > 0.0);
+    let size = |f: &str| std::fs::metadata(dump.join(f)).unwrap().len();
+    assert_eq!(size("cornell.triangles.f32"), 32 * 9 * 4);
+    assert_eq!(size("cornell.rays.f32"), r["incoherent"]["rays"].as_u64().unwrap() * 7 * 4);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
