@@ -30,7 +30,8 @@ macro_rules! out {
 ///
 /// `lobe render` turns a scene file (TOML) or an OBJ into an EXR; `figures`, `reference`,
 /// `compare` and `converge` regenerate the paper's figures and check renders by statistics;
-/// `lobe brdf` measures and draws the BRDF. README.md has the scene format.
+/// `lobe brdf` measures and draws the BRDF; `lobe bench` measures speed. README.md has the
+/// scene format.
 #[derive(Parser)]
 #[command(name = "lobe", version, about)]
 struct Cli {
