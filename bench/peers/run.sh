@@ -2,7 +2,7 @@
 # lobe beside Mitsuba 3 (llvm_ad_rgb and scalar_rgb), Cycles (bpy) and Embree (embreex) on the
 # bench scenes, on this machine, in one run:
 #
-#   bash bench/peers/run.sh                  # everything: ~20 min on 2 cores
+#   bash bench/peers/run.sh                  # everything: ~25 min on 2 cores
 #   bash bench/peers/run.sh --only bunny --no-scalar
 #
 # Installs the peers from PyPI into target/peers-venv (once). Mitsuba's llvm variant needs a
