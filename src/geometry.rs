@@ -72,7 +72,7 @@ impl Primitive {
             Primitive::Triangle(v) => intersect_triangle(v, o, d).map_or(f32::INFINITY, |(t, _)| t),
             Primitive::Sphere { center, radius } => intersect_sphere(center, radius, o, d, tmin, tmax),
             Primitive::Cylinder { base, axis, height, radius } => intersect_cylinder(base, axis, height, radius, o, d, tmin, tmax),
-            Primitive::Quad { corner, edge1, edge2 } => intersect_quad(corner, edge1, edge2, o, d),
+            Primitive::Quad { corner, edge1, edge2 } => intersect_quad(corner, edge1, edge2, o, d, tmin, tmax),
         };
         if t > tmin && t < tmax { t } else { f32::INFINITY }
     }
@@ -193,13 +193,17 @@ fn quad_coordinates(e1: Vec3, e2: Vec3, n: Vec3, q: Vec3) -> Vec2 {
     Vec2::new(w.dot(q.cross(e2)), w.dot(e1.cross(q)))
 }
 
-fn intersect_quad(corner: Vec3, e1: Vec3, e2: Vec3, o: Vec3, d: Vec3) -> f32 {
+fn intersect_quad(corner: Vec3, e1: Vec3, e2: Vec3, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> f32 {
     let n = e1.cross(e2);
     let denom = n.dot(d);
     if denom == 0.0 {
         return f32::INFINITY;
     }
     let t = n.dot(corner - o) / denom;
+    // Most quads a ray is tested against lie behind it or beyond its nearest hit so far.
+    if !(t > tmin && t < tmax) {
+        return f32::INFINITY;
+    }
     let st = quad_coordinates(e1, e2, n, o + t * d - corner);
     if (0.0..=1.0).contains(&st.x) && (0.0..=1.0).contains(&st.y) { t } else { f32::INFINITY }
 }
