@@ -2,7 +2,7 @@
 //! shapes alike, with the primitives reordered once into BVH order so that traversal indexes
 //! them directly.
 
-use crate::geometry::Primitive;
+use crate::geometry::{self, Primitive};
 use glam::Vec3;
 use obvhs::cwbvh::{CwBvh, builder::build_cwbvh};
 use obvhs::ray::{Ray, RayHit};
@@ -47,11 +47,9 @@ impl Accel {
         if self.primitives.is_empty() {
             return None;
         }
-        let ray = obvhs_ray(o, d, tmax);
+        let (ray, prepared) = (obvhs_ray(o, d, tmax), geometry::Ray::new(o, d));
         let mut hit = RayHit::none();
-        let found = self.bvh.ray_traverse(ray, &mut hit, |r, i| {
-            self.primitives[i].intersect(r.origin.into(), r.direction.into(), r.tmin, r.tmax)
-        });
+        let found = self.bvh.ray_traverse(ray, &mut hit, |r, i| self.primitives[i].intersect(&prepared, r.tmin, r.tmax));
         found.then_some(Intersection { primitive: hit.primitive_id, t: hit.t })
     }
 
@@ -61,10 +59,8 @@ impl Accel {
         if self.primitives.is_empty() {
             return false;
         }
-        let ray = obvhs_ray(o, d, tmax);
-        !self.bvh.ray_traverse_miss(ray, |r, i| {
-            self.primitives[i].intersect(r.origin.into(), r.direction.into(), r.tmin, r.tmax)
-        })
+        let (ray, prepared) = (obvhs_ray(o, d, tmax), geometry::Ray::new(o, d));
+        !self.bvh.ray_traverse_miss(ray, |r, i| self.primitives[i].intersect(&prepared, r.tmin, r.tmax))
     }
 
     /// Bytes held by the BVH nodes and the primitives.

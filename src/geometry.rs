@@ -67,9 +67,10 @@ impl Primitive {
 
     /// The ray parameter of the first intersection in (tmin, tmax), or infinity.
     #[inline]
-    pub fn intersect(&self, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> f32 {
+    pub fn intersect(&self, ray: &Ray, tmin: f32, tmax: f32) -> f32 {
+        let (o, d) = (ray.o, ray.d);
         let t = match *self {
-            Primitive::Triangle(v) => intersect_triangle(v, o, d).map_or(f32::INFINITY, |(t, _)| t),
+            Primitive::Triangle(v) => intersect_triangle(v, ray).map_or(f32::INFINITY, |(t, _)| t),
             Primitive::Sphere { center, radius } => intersect_sphere(center, radius, o, d, tmin, tmax),
             Primitive::Cylinder { base, axis, height, radius } => intersect_cylinder(base, axis, height, radius, o, d, tmin, tmax),
             Primitive::Quad { corner, edge1, edge2 } => intersect_quad(corner, edge1, edge2, o, d, tmin, tmax),
@@ -83,7 +84,7 @@ impl Primitive {
     pub fn hit(&self, o: Vec3, d: Vec3, t: f32) -> Hit {
         match *self {
             Primitive::Triangle(v) => {
-                let b = intersect_triangle(v, o, d).map_or(Vec2::ZERO, |(_, b)| b);
+                let b = intersect_triangle(v, &Ray::new(o, d)).map_or(Vec2::ZERO, |(_, b)| b);
                 let p = v[0] * (1.0 - b.x - b.y) + v[1] * b.x + v[2] * b.y;
                 let magnitude = v[0].abs().max(v[1].abs()).max(v[2].abs()).max_element();
                 Hit { p, ng: (v[1] - v[0]).cross(v[2] - v[0]).normalize(), uv: b, offset: OFFSET_SCALE * magnitude }
@@ -111,21 +112,57 @@ impl Primitive {
     }
 }
 
+/// A ray with what the watertight triangle test needs of it computed once, not once per
+/// triangle: the axis permutation that makes the largest direction component z (x and y
+/// swapped when it is negative, which keeps the winding) and the shear that maps the
+/// direction to +z (Woop, Benthin, Wald, JCGT 2013, §3).
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    pub o: Vec3,
+    pub d: Vec3,
+    /// (sx, sy, sz) of the paper, in the permuted axes.
+    shear: Vec3,
+    /// Which of the six permutations (kx, ky, kz): an index into `intersect_triangle`'s match.
+    permutation: u8,
+}
+
+impl Ray {
+    #[inline]
+    pub fn new(o: Vec3, d: Vec3) -> Self {
+        let kz = d.abs().max_position();
+        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+        let negative = d[kz] < 0.0;
+        if negative {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let shear = Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+        Ray { o, d, shear, permutation: (2 * kz + negative as usize) as u8 }
+    }
+}
+
 /// Watertight ray–triangle intersection (Woop, Benthin, Wald, JCGT 2013): rays through a
 /// shared edge or vertex hit at least one of the triangles sharing it. Returns t and the
 /// barycentrics (b1, b2) of v1 and v2. Edge functions that land exactly on 0 are redone in
 /// f64, as the paper prescribes.
 #[inline]
-pub fn intersect_triangle(v: [Vec3; 3], o: Vec3, d: Vec3) -> Option<(f32, Vec2)> {
-    let kz = d.abs().max_position();
-    let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
-    if d[kz] < 0.0 {
-        std::mem::swap(&mut kx, &mut ky);
+pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
+    // One monomorphised copy per permutation, so every axis index below is a constant.
+    match ray.permutation {
+        0 => woop::<1, 2, 0>(v, ray),
+        1 => woop::<2, 1, 0>(v, ray),
+        2 => woop::<2, 0, 1>(v, ray),
+        3 => woop::<0, 2, 1>(v, ray),
+        4 => woop::<0, 1, 2>(v, ray),
+        _ => woop::<1, 0, 2>(v, ray),
     }
-    let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+}
+
+#[inline(always)]
+fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
+    let Vec3 { x: sx, y: sy, z: sz } = ray.shear;
     let rel = |p: Vec3| {
-        let q = p - o;
-        Vec3::new(q[kx] - sx * q[kz], q[ky] - sy * q[kz], sz * q[kz])
+        let q = p - ray.o;
+        Vec3::new(q[KX] - sx * q[KZ], q[KY] - sy * q[KZ], sz * q[KZ])
     };
     let (a, b, c) = (rel(v[0]), rel(v[1]), rel(v[2]));
     let (mut e0, mut e1, mut e2) = (b.x * c.y - b.y * c.x, c.x * a.y - c.y * a.x, a.x * b.y - a.y * b.x);
@@ -227,16 +264,16 @@ mod tests {
         let o = Vec3::new(0.0, 0.0, 5.0);
         let d = -Vec3::Z;
         let sphere = Primitive::Sphere { center: Vec3::ZERO, radius: 1.0 };
-        assert!((sphere.intersect(o, d, 0.0, f32::MAX) - 4.0).abs() < 1e-6);
+        assert!((sphere.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 4.0).abs() < 1e-6);
         // From inside, the far side.
-        assert!((sphere.intersect(Vec3::ZERO, d, 0.0, f32::MAX) - 1.0).abs() < 1e-6);
+        assert!((sphere.intersect(&Ray::new(Vec3::ZERO, d), 0.0, f32::MAX) - 1.0).abs() < 1e-6);
         let tube = Primitive::Cylinder { base: Vec3::new(0.0, -1.0, 0.0), axis: Vec3::Y, height: 2.0, radius: 0.5 };
-        assert!((tube.intersect(o, d, 0.0, f32::MAX) - 4.5).abs() < 1e-6);
-        assert_eq!(tube.intersect(Vec3::new(0.0, 1.5, 5.0), d, 0.0, f32::MAX), f32::INFINITY, "above the open tube");
-        assert_eq!(tube.intersect(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y, 0.0, f32::MAX), f32::INFINITY, "down its bore");
+        assert!((tube.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 4.5).abs() < 1e-6);
+        assert_eq!(tube.intersect(&Ray::new(Vec3::new(0.0, 1.5, 5.0), d), 0.0, f32::MAX), f32::INFINITY, "above the open tube");
+        assert_eq!(tube.intersect(&Ray::new(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y), 0.0, f32::MAX), f32::INFINITY, "down its bore");
         let quad = Primitive::Quad { corner: Vec3::new(-1.0, -1.0, 0.0), edge1: Vec3::X * 2.0, edge2: Vec3::Y * 2.0 };
-        assert!((quad.intersect(o, d, 0.0, f32::MAX) - 5.0).abs() < 1e-6);
-        assert_eq!(quad.intersect(Vec3::new(1.5, 0.0, 5.0), d, 0.0, f32::MAX), f32::INFINITY);
+        assert!((quad.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 5.0).abs() < 1e-6);
+        assert_eq!(quad.intersect(&Ray::new(Vec3::new(1.5, 0.0, 5.0), d), 0.0, f32::MAX), f32::INFINITY);
         let h = quad.hit(o, d, 5.0);
         assert_eq!(h.ng, Vec3::Z);
         assert!((h.uv - Vec2::splat(0.5)).length() < 1e-6);
@@ -246,8 +283,8 @@ mod tests {
     fn tmin_and_tmax_bound_every_shape() {
         let sphere = Primitive::Sphere { center: Vec3::ZERO, radius: 1.0 };
         let (o, d) = (Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
-        assert_eq!(sphere.intersect(o, d, 0.0, 3.9), f32::INFINITY);
-        assert!((sphere.intersect(o, d, 4.5, f32::MAX) - 6.0).abs() < 1e-5);
+        assert_eq!(sphere.intersect(&Ray::new(o, d), 0.0, 3.9), f32::INFINITY);
+        assert!((sphere.intersect(&Ray::new(o, d), 4.5, f32::MAX) - 6.0).abs() < 1e-5);
     }
 
     /// A small sphere far away: the naive discriminant b² - c cancels to noise (both ~1e6
@@ -258,7 +295,7 @@ mod tests {
         for k in -20..=20 {
             let y = k as f32 * 0.001;
             let o = Vec3::new(0.0, y, 0.0);
-            let hit = sphere.intersect(o, Vec3::X, 0.0, f32::MAX).is_finite();
+            let hit = sphere.intersect(&Ray::new(o, Vec3::X), 0.0, f32::MAX).is_finite();
             if y.abs() < 0.0095 {
                 assert!(hit, "y = {y} missed");
             } else if y.abs() > 0.0105 {
@@ -287,7 +324,7 @@ mod tests {
         for target in targets {
             for origin in [Vec3::ZERO, Vec3::new(0.1, -0.05, 0.2), Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.01, 0.02, -0.4)] {
                 let d = (target - origin).normalize();
-                assert!(tris.iter().any(|&t| intersect_triangle(t, origin, d).is_some()), "{origin} -> {target} slipped through");
+                assert!(tris.iter().any(|&t| intersect_triangle(t, &Ray::new(origin, d)).is_some()), "{origin} -> {target} slipped through");
                 rays += 1;
             }
         }
@@ -308,14 +345,14 @@ mod tests {
                     let (lo, hi) = shape.bounds();
                     let target = lo + (hi - lo) * Vec3::new((a * 3.1).fract(), 0.5, (a * 7.3).fract());
                     let d = (target - o).normalize();
-                    let t = shape.intersect(o, d, 0.0, f32::MAX);
+                    let t = shape.intersect(&Ray::new(o, d), 0.0, f32::MAX);
                     if !t.is_finite() {
                         continue;
                     }
                     let h = shape.hit(o, d, t);
                     // Leave by the mirror direction, back toward the side the ray came from.
                     let w = d - 2.0 * d.dot(h.ng) * h.ng;
-                    assert_eq!(shape.intersect(h.spawn_origin(w), w, 0.0, f32::MAX), f32::INFINITY, "{shape:?} at {}", h.p);
+                    assert_eq!(shape.intersect(&Ray::new(h.spawn_origin(w), w), 0.0, f32::MAX), f32::INFINITY, "{shape:?} at {}", h.p);
                     escapes += 1;
                 }
                 assert!(escapes > 100, "{shape:?}: {escapes}");
