@@ -10,7 +10,7 @@ use crate::geometry::Primitive;
 use crate::sampler::{Sampler, SamplerKind};
 use crate::render::{self, Options};
 use crate::sampling::sample_cosine_hemisphere;
-use crate::scene::Scene;
+use crate::scene::{Scene, parse_overrides};
 use crate::shading::Frame;
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
@@ -309,10 +309,9 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         }
         let path = plan.dir.join(file);
         let mut base: Vec<String> = plan.spp.map(|n| format!("render.spp={n}")).into_iter().collect();
-        let parse = |defs: &[String]| defs.iter().map(|d| crate::scene::parse_override(d)).collect::<Result<Vec<_>>>();
         progress(&format!("{name}: loading"));
         let start = Instant::now();
-        let scene = Scene::load(&path, &parse(&base)?)?;
+        let scene = Scene::load(&path, &parse_overrides(&base)?)?;
         let load_seconds = start.elapsed().as_secs_f64();
         let s = scene.settings;
         progress(&format!("{name}: BVH builds"));
@@ -336,14 +335,14 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             let target = if overrides.is_empty() {
                 &scene
             } else {
-                loaded = Scene::load(&path, &parse(&[base.clone(), overrides.clone()].concat())?)?;
+                loaded = Scene::load(&path, &parse_overrides(base.iter().chain(&overrides))?)?;
                 &loaded
             };
             variants.push(Variant { name: variant, path: path_trace(target, plan.threads)?, overrides });
         }
         progress(&format!("{name}: thread scaling"));
         base.push(format!("render.spp={}", plan.scaling_spp));
-        let small = Scene::load(&path, &parse(&base)?)?;
+        let small = Scene::load(&path, &parse_overrides(&base)?)?;
         let (t1, tn) = (path_trace(&small, 1)?.seconds, path_trace(&small, plan.threads)?.seconds);
         let memory_bytes = scene.memory_bytes();
         reports.push(Report {
@@ -402,7 +401,7 @@ pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> 
     let generated = plan.dir.join("generated");
     generate_meshes(&generated, &["big".to_string()])?;
     let spp = plan.spp.unwrap_or(GROWTH_SPP);
-    let spp_override = crate::scene::parse_override(&format!("render.spp={spp}"))?;
+    let spp_override = parse_overrides([format!("render.spp={spp}")])?;
     let mut points = Vec::new();
     let measure = |name: String, scene: &Scene| -> Result<GrowthPoint> {
         let primary = primary_rays(scene, plan.rays_spp);
@@ -429,15 +428,13 @@ pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> 
             crate::output::write_atomically(&path, |tmp| write_sphere_obj(tmp, segments, 0.02).with_context(|| format!("cannot write {}", path.display())))?;
         }
         progress(&format!("growth: {file}"));
-        let scene = Scene::parse(&text.replace("generated/bumpy-2m.obj", &format!("generated/{file}")), &big, std::slice::from_ref(&spp_override))?;
+        let scene = Scene::parse(&text.replace("generated/bumpy-2m.obj", &format!("generated/{file}")), &big, &spp_override)?;
         points.push(measure(format!("big/{file}"), &scene)?);
     }
     let bunny = plan.dir.join("bunny.toml");
     for side in GROWTH_SIDES {
         progress(&format!("growth: bunny at {side}²"));
-        let film = [format!("film.width={side}"), format!("film.height={side}")].map(|d| crate::scene::parse_override(&d));
-        let [w, h] = film;
-        let scene = Scene::load(&bunny, &[w?, h?, spp_override.clone()])?;
+        let scene = Scene::load(&bunny, &parse_overrides([format!("film.width={side}"), format!("film.height={side}"), format!("render.spp={spp}")])?)?;
         points.push(measure("bunny".into(), &scene)?);
     }
     Ok(points)

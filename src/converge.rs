@@ -2,7 +2,7 @@
 //! error against a reference, and a log–log chart of error against time.
 
 use crate::compare::Image;
-use crate::scene::{Scene, parse_override};
+use crate::scene::{Scene, parse_overrides};
 use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use std::path::Path;
@@ -65,18 +65,19 @@ pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, stra
                 _ => strategy.to_string(),
             };
             for &spp in spps {
-                let mut all = Vec::new();
-                for o in overrides.iter().cloned().chain([
-                    format!("film.width={}", reference.width),
-                    format!("film.height={}", reference.height),
-                    format!("render.spp={spp}"),
-                    format!("render.seed={seed}"),
-                    format!("render.sampling=\"{strategy}\""),
-                ])
-                .chain(sampler.map(|name| format!("render.sampler=\"{name}\"")))
-                {
-                    all.push(parse_override(&o)?);
-                }
+                let all = parse_overrides(
+                    overrides
+                        .iter()
+                        .cloned()
+                        .chain([
+                            format!("film.width={}", reference.width),
+                            format!("film.height={}", reference.height),
+                            format!("render.spp={spp}"),
+                            format!("render.seed={seed}"),
+                            format!("render.sampling=\"{strategy}\""),
+                        ])
+                        .chain(sampler.map(|name| format!("render.sampler=\"{name}\""))),
+                )?;
                 let scene = Scene::parse(&text, scene_path, &all)?;
                 let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
                 let (rel_mse, rmse, p999) = errors(&rendered.film.mean(), &reference.rgb);

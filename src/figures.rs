@@ -2,7 +2,7 @@
 //! out; and the stored low-resolution references every figure and test scene is checked
 //! against. Scene files are compiled in, so `lobe figures` runs from any directory.
 
-use crate::scene::{Scene, parse_override};
+use crate::scene::{Scene, parse_overrides};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -93,10 +93,7 @@ pub const REFERENCES: &[Reference] = &[
 
 /// Loads a figure or reference scene with its overrides, then `extra` (e.g. film size, spp).
 pub fn load(path: &str, text: &str, overrides: &[&str], extra: &[String]) -> Result<Scene> {
-    let mut all = Vec::new();
-    for o in overrides.iter().copied().chain(extra.iter().map(String::as_str)) {
-        all.push(parse_override(o)?);
-    }
+    let all = parse_overrides(overrides.iter().copied().chain(extra.iter().map(String::as_str)))?;
     Scene::parse(text, Path::new(path), &all).with_context(|| format!("loading {path}"))
 }
 

@@ -266,10 +266,7 @@ fn view_direction(theta: f64, phi: f64) -> Result<Vec3> {
 }
 
 fn render(args: RenderArgs) -> Result<()> {
-    let mut overrides = Vec::new();
-    for d in &args.define {
-        overrides.push(scene::parse_override(d)?);
-    }
+    let mut overrides = scene::parse_overrides(&args.define)?;
     let flag = |key: &str, value: toml::Value| (key.split('.').map(str::to_owned).collect::<Vec<_>>(), value);
     let int = |v: u32| toml::Value::Integer(v as i64);
     overrides.extend(args.spp.map(|v| flag("render.spp", int(v))));

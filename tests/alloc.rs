@@ -6,7 +6,7 @@
 use glam::Vec2;
 use lobe::integrator::trace;
 use lobe::sampler::{Sampler, SamplerKind};
-use lobe::scene::{Scene, parse_override};
+use lobe::scene::{Scene, parse_overrides};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
@@ -45,7 +45,7 @@ fn allocations_while_tracing(scene: &Scene, kind: SamplerKind) -> u64 {
 
 #[test]
 fn tracing_paths_allocates_nothing() {
-    let glossy: Vec<_> = lobe::bench::GLOSSY.iter().map(|d| parse_override(d).unwrap()).collect();
+    let glossy = parse_overrides(lobe::bench::GLOSSY).unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let bunny = Scene::load(&root.join("scenes/bench/bunny.toml"), &glossy).unwrap();
     let default = Scene::load(&root.join("scenes/default.toml"), &[]).unwrap();

@@ -191,6 +191,11 @@ fn radiance(v: file::Rgb, key: &str) -> Result<Vec3> {
     Ok(v)
 }
 
+/// Parses each of `defs` with `parse_override`, stopping at the first that fails.
+pub fn parse_overrides<S: AsRef<str>>(defs: impl IntoIterator<Item = S>) -> Result<Vec<(Vec<String>, toml::Value)>> {
+    defs.into_iter().map(|d| parse_override(d.as_ref())).collect()
+}
+
 /// Parses `-D key=value`: a dotted key path and a TOML value (a bare word is a string).
 pub fn parse_override(s: &str) -> Result<(Vec<String>, toml::Value)> {
     let (key, value) = s.split_once('=').ok_or_else(|| anyhow!("-D {s}: expected key=value, e.g. render.spp=16"))?;

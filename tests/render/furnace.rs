@@ -153,8 +153,7 @@ fn sobol_is_unbiased_and_beats_independent_samples() {
     let text = furnace_scene("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 100.0\nnv = 100.0", "mis");
     let table = albedo_table(&scene(&text).materials[0]);
     let replica = |sampler: &str, seed: u64| {
-        let o = [format!("render.sampler=\"{sampler}\""), format!("render.seed={seed}"), "render.spp=64".into()]
-            .map(|d| lobe::scene::parse_override(&d).unwrap());
+        let o = lobe::scene::parse_overrides([format!("render.sampler=\"{sampler}\""), format!("render.seed={seed}"), "render.spp=64".into()]).unwrap();
         let s = lobe::scene::Scene::parse(&text, std::path::Path::new("furnace.toml"), &o).unwrap();
         let mean = render_film(&s, 2).mean();
         let (mut bias, mut se, mut n) = (0.0, 0.0, 0);
