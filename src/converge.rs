@@ -81,7 +81,7 @@ pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, stra
                 let scene = Scene::parse(&text, scene_path, &all)?;
                 let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
                 let (rel_mse, rmse, p999) = errors(&rendered.film.mean(), &reference.rgb);
-                let (strategy, sampler, label) = (strategy.to_string(), format!("{:?}", scene.settings.sampler).to_lowercase(), label.clone());
+                let (strategy, sampler, label) = (strategy.to_string(), scene.settings.sampler.name().to_string(), label.clone());
                 points.push(Point { strategy, sampler, label, spp, seconds: rendered.seconds, rays: rendered.film.rays, rel_mse, rmse, p999 });
             }
         }

@@ -112,9 +112,8 @@ pub fn latlong_to_direction(uv: Vec2) -> Vec3 {
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
     pub wi: Vec3,
-    /// The point on the light, and the distance to it; infinite for the environment.
-    pub point: Vec3,
-    pub distance: f32,
+    /// The point on the light; none for the environment, which is infinitely far.
+    pub point: Option<Vec3>,
     pub radiance: Vec3,
     /// Solid-angle density, including the probability of having picked this light.
     pub pdf: f32,
@@ -130,10 +129,8 @@ impl LightSample {
     /// offset on a surface with large coordinates, and the light then shadowed itself.
     pub fn shadow_ray(&self, hit: &crate::geometry::Hit) -> (Vec3, Vec3, f32) {
         let o = hit.spawn_origin(self.wi);
-        if self.distance.is_infinite() {
-            return (o, self.wi, f32::INFINITY);
-        }
-        let to = self.point - o;
+        let Some(point) = self.point else { return (o, self.wi, f32::INFINITY) };
+        let to = point - o;
         let length = to.length();
         (o, to / length, length * (1.0 - 1e-5) - self.offset)
     }
@@ -209,7 +206,7 @@ impl Lights {
         if i == self.area.len() {
             let env = self.environment.as_ref()?;
             let (wi, pdf) = env.sample(u);
-            return (pdf > 0.0).then(|| LightSample { wi, point: Vec3::ZERO, distance: f32::INFINITY, radiance: env.radiance(wi), pdf: pick_pdf * pdf, offset: 0.0 });
+            return (pdf > 0.0).then(|| LightSample { wi, point: None, radiance: env.radiance(wi), pdf: pick_pdf * pdf, offset: 0.0 });
         }
         let light = self.area[i];
         let prim = &primitives[light.primitive as usize];
@@ -222,7 +219,7 @@ impl Lights {
         if cos_l <= 0.0 || d2 == 0.0 {
             return None; // the back of a one-sided light
         }
-        Some(LightSample { wi, point: q, distance, radiance: light.radiance, pdf: pick_pdf * d2 / (cos_l * prim.area()), offset })
+        Some(LightSample { wi, point: Some(q), radiance: light.radiance, pdf: pick_pdf * d2 / (cos_l * prim.area()), offset })
     }
 }
 

@@ -28,6 +28,10 @@ impl SamplerKind {
         Self::ALL.iter().find(|(n, _)| *n == name).map(|&(_, k)| k)
     }
 
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|(_, k)| *k == self).map_or("", |&(n, _)| n)
+    }
+
     pub fn names() -> impl Iterator<Item = &'static str> + Clone {
         Self::ALL.iter().map(|(n, _)| *n)
     }
