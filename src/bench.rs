@@ -44,26 +44,42 @@ pub struct GeneratedMesh {
     bump: f64,
 }
 
+/// The bumps of the `big` scene's sphere, and of the growth sweep's.
+const BIG_BUMP: f64 = 0.02;
+
 pub const MESHES: [GeneratedMesh; 2] = [
     GeneratedMesh { scene: "spheres", file: "sphere-20k.obj", segments: 142, bump: 0.0 },
-    GeneratedMesh { scene: "big", file: "bumpy-2m.obj", segments: 1416, bump: 0.02 },
+    GeneratedMesh { scene: "big", file: "bumpy-2m.obj", segments: 1416, bump: BIG_BUMP },
 ];
 
 /// Writes the generated meshes of the scenes named in `scenes` (all when empty) that are
 /// missing from `dir`; returns the paths written.
 pub fn generate_meshes(dir: &Path, scenes: &[String]) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut written = Vec::new();
-    for m in MESHES.iter().filter(|m| scenes.is_empty() || scenes.iter().any(|s| s == m.scene)) {
+    for m in MESHES.iter().filter(|m| selected(scenes, m.scene)) {
         let path = dir.join(m.file);
-        if !path.exists() {
-            crate::output::write_atomically(&path, |tmp| {
-                write_sphere_obj(tmp, m.segments, m.bump).with_context(|| format!("cannot write {}", path.display()))
-            })?;
+        if write_missing_sphere(&path, m.segments, m.bump)? {
             written.push(path);
         }
     }
     Ok(written)
+}
+
+/// Whether the scene `name` is among `only` (all are when it is empty).
+fn selected(only: &[String], name: &str) -> bool {
+    only.is_empty() || only.iter().any(|o| o == name)
+}
+
+/// Writes the sphere of `write_sphere_obj` to `path` unless it is there; whether it wrote.
+fn write_missing_sphere(path: &Path, segments: u32, bump: f64) -> Result<bool> {
+    if path.exists() {
+        return Ok(false);
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    crate::output::write_atomically(path, |tmp| write_sphere_obj(tmp, segments, bump).with_context(|| format!("cannot write {}", path.display())))?;
+    Ok(true)
 }
 
 /// A unit sphere in latitude bands, `segments` around and `segments / 2` from pole to pole,
@@ -120,15 +136,13 @@ pub struct Ray {
 pub fn primary_rays(scene: &Scene, spp: u32) -> Vec<Ray> {
     let s = &scene.settings;
     let mut rays = Vec::with_capacity((s.width * s.height * spp) as usize);
-    for ty in (0..s.height).step_by(render::TILE as usize) {
-        for tx in (0..s.width).step_by(render::TILE as usize) {
-            for y in ty..(ty + render::TILE).min(s.height) {
-                for x in tx..(tx + render::TILE).min(s.width) {
-                    for k in 0..spp {
-                        let mut sampler = Sampler::new(SamplerKind::Independent, 1, (y * s.width + x) as u64, k as u64);
-                        let d = scene.camera.direction(Vec2::new(x as f32, y as f32) + sampler.get2(), s.width, s.height);
-                        rays.push(Ray { o: scene.camera.position, d, tmax: f32::INFINITY });
-                    }
+    for (x0, y0, w, h) in render::tiles(s.width, s.height) {
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                for k in 0..spp {
+                    let mut sampler = Sampler::new(SamplerKind::Independent, 1, (y * s.width + x) as u64, k as u64);
+                    let d = scene.camera.direction(Vec2::new(x as f32, y as f32) + sampler.get2(), s.width, s.height);
+                    rays.push(Ray { o: scene.camera.position, d, tmax: f32::INFINITY });
                 }
             }
         }
@@ -304,7 +318,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
     generate_meshes(&plan.dir.join("generated"), &plan.only)?;
     let mut reports = Vec::new();
     for (name, file) in SCENES {
-        if !plan.only.is_empty() && !plan.only.iter().any(|o| o == name) {
+        if !selected(&plan.only, name) {
             continue;
         }
         let path = plan.dir.join(file);
@@ -374,7 +388,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
 }
 
 /// Segment counts of the bumpy spheres of the growth sweep: ~1k, 10k, 100k, 1M and 2M
-/// triangles (1416 is the bench's own 2M-triangle mesh).
+/// triangles (the last is the `big` scene's own mesh, which is reused).
 const GROWTH_SEGMENTS: [u32; 5] = [32, 100, 316, 1000, 1416];
 /// Film sides of the pixel sweep.
 const GROWTH_SIDES: [u32; 4] = [128, 256, 512, 1024];
@@ -399,7 +413,6 @@ pub struct GrowthPoint {
 /// scene at 128² to 1024² pixels.
 pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> {
     let generated = plan.dir.join("generated");
-    generate_meshes(&generated, &["big".to_string()])?;
     let spp = plan.spp.unwrap_or(GROWTH_SPP);
     let spp_override = parse_overrides([format!("render.spp={spp}")])?;
     let mut points = Vec::new();
@@ -422,11 +435,8 @@ pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> 
     let big = plan.dir.join("big.toml");
     let text = std::fs::read_to_string(&big).with_context(|| format!("cannot read {}", big.display()))?;
     for segments in GROWTH_SEGMENTS {
-        let file = if segments == 1416 { "bumpy-2m.obj".to_string() } else { format!("bumpy-{segments}.obj") };
-        let path = generated.join(&file);
-        if !path.exists() {
-            crate::output::write_atomically(&path, |tmp| write_sphere_obj(tmp, segments, 0.02).with_context(|| format!("cannot write {}", path.display())))?;
-        }
+        let file = MESHES.iter().find(|m| m.scene == "big" && m.segments == segments).map_or(format!("bumpy-{segments}.obj"), |m| m.file.to_string());
+        write_missing_sphere(&generated.join(&file), segments, BIG_BUMP)?;
         progress(&format!("growth: {file}"));
         let scene = Scene::parse(&text.replace("generated/bumpy-2m.obj", &format!("generated/{file}")), &big, &spp_override)?;
         points.push(measure(format!("big/{file}"), &scene)?);

@@ -38,7 +38,8 @@ pub struct Rendered {
     pub stopped: Option<Stop>,
 }
 
-fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
+/// The 16×16 tiles of a film, row by row: (x, y, width, height).
+pub(crate) fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
     let mut out = Vec::new();
     for y in (0..height).step_by(TILE as usize) {
         for x in (0..width).step_by(TILE as usize) {
