@@ -56,9 +56,9 @@ pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> (f64, f64, f64) {
 pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, strategies: &[&str], samplers: &[&str], spps: &[u32], seed: u64) -> Result<Vec<Point>> {
     let text = std::fs::read_to_string(scene_path).with_context(|| format!("cannot read {}", scene_path.display()))?;
     let mut points = Vec::new();
+    // No samplers named: the scene's own.
+    let choices: Vec<Option<&str>> = if samplers.is_empty() { vec![None] } else { samplers.iter().map(|&s| Some(s)).collect() };
     for &strategy in strategies {
-        // No samplers named: the scene's own.
-        let choices: Vec<Option<&str>> = if samplers.is_empty() { vec![None] } else { samplers.iter().map(|&s| Some(s)).collect() };
         for &sampler in &choices {
             let label = match sampler {
                 Some(name) if samplers.len() > 1 => format!("{strategy} {name}"),
