@@ -1,79 +1,455 @@
-//! The acceleration structure: one obvhs CWBVH over every primitive, triangles and analytic
-//! shapes alike, with the primitives reordered once into BVH order so that traversal indexes
-//! them directly.
+//! The acceleration structure: two 4-wide BVHs, one over the triangles (leaves of up to four,
+//! packed into SIMD lanes) and one over the analytic shapes (leaves of up to four, tested one
+//! by one). obvhs builds a binary BVH (PLOC plus reinsertion); it is collapsed here into 4-wide
+//! nodes whose child boxes are tested in one SIMD step, with the children visited nearest
+//! first. obvhs's own CWBVH was the first choice and was measured at 0.26–0.40× Embree's
+//! incoherent ray rate (see docs/performance.md): its 8-bit child boxes cost more to decode on
+//! a CPU than full-precision ones cost to load.
+//!
+//! Primitives are numbered in traversal order: triangles first, leaf by leaf and lane by
+//! lane, then the analytic shapes; the rest of the scene indexes its per-primitive data by
+//! that number.
 
-use crate::geometry::{self, Primitive};
-use glam::Vec3;
-use obvhs::cwbvh::{CwBvh, builder::build_cwbvh};
-use obvhs::ray::{Ray, RayHit};
+use crate::geometry::{self, Primitive, Triangle4};
+use glam::{Vec3, Vec4};
 use obvhs::BvhBuildParams;
-use std::time::{Duration, Instant};
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::ploc::PlocBuilder;
+use std::time::Instant;
+
+/// Primitives per leaf: one SIMD packet of triangles.
+const LEAF_SIZE: usize = 4;
+/// A child reference with this bit set is a leaf; bits 28–29 hold its size − 1 and the low 28
+/// its first packet (triangles) or first shape (analytic shapes).
+const LEAF: u32 = 1 << 31;
+const EMPTY: u32 = u32::MAX;
+/// Traversal keeps this many deferred children on its stack without allocating; a BVH deep
+/// enough to need more (possible only for pathological inputs) traverses with a heap stack.
+const STACK: usize = 96;
+
+/// Four child boxes, structure of arrays: `bounds[0..3]` the lower x, y, z and `bounds[3..6]`
+/// the upper, one child per lane; empty slots have lower +∞ and upper −∞ and are never hit.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+struct Node {
+    bounds: [Vec4; 6],
+    child: [u32; 4],
+}
+
+/// A 4-wide BVH; what its leaves hold is the owner's business.
+#[derive(Debug)]
+struct Bvh4 {
+    nodes: Vec<Node>,
+    root: u32,
+    /// Stack entries traversal may need: 3 per level below the root.
+    stack_needed: usize,
+}
+
+/// A ray prepared for box tests: reciprocal direction (finite, so 0·∞ never makes a NaN) and,
+/// per axis, which of the node's bound arrays is met first.
+struct BoxRay {
+    o: [Vec4; 3],
+    inv: [Vec4; 3],
+    near: [usize; 3],
+    far: [usize; 3],
+}
+
+impl BoxRay {
+    fn new(o: Vec3, d: Vec3) -> Self {
+        let inv = d.to_array().map(|c| {
+            let r = 1.0 / c;
+            if r.is_finite() { r } else { f32::MAX.copysign(c) }
+        });
+        let near: [usize; 3] = std::array::from_fn(|axis| if inv[axis] < 0.0 { axis + 3 } else { axis });
+        BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.map(Vec4::splat), near, far: near.map(|i| (i + 3) % 6) }
+    }
+}
+
+/// Slack on the far distance so that rounding in the slab test never culls a box the ray
+/// touches (pbrt-v4's 1 + 2γ₃).
+const FAR_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+impl Node {
+    /// Which children the ray's (0, tmax) overlaps (a 4-bit mask) and where it enters each.
+    #[inline(always)]
+    fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, Vec4) {
+        let slab = |axis: usize| {
+            let near = (self.bounds[r.near[axis]] - r.o[axis]) * r.inv[axis];
+            let far = (self.bounds[r.far[axis]] - r.o[axis]) * r.inv[axis];
+            (near, far)
+        };
+        let (x, y, z) = (slab(0), slab(1), slab(2));
+        let t_enter = x.0.max(y.0).max(z.0).max(Vec4::ZERO);
+        let t_exit = x.1.min(y.1).min(z.1).min(Vec4::splat(tmax)) * FAR_SLACK;
+        (t_enter.cmple(t_exit).bitmask(), t_enter)
+    }
+}
+
+impl Bvh4 {
+    fn empty() -> Self {
+        Bvh4 { nodes: Vec::new(), root: EMPTY, stack_needed: 0 }
+    }
+
+    /// Collapses a binary BVH with one primitive per leaf: every subtree of at most
+    /// `LEAF_SIZE` primitives becomes a leaf, made by `leaf` from the subtree's primitive
+    /// indices; every other node takes the children of its largest-area children until it has
+    /// four.
+    fn collapse(bvh2: &Bvh2, mut leaf: impl FnMut(&[u32]) -> u32) -> Self {
+        let nodes2 = &bvh2.nodes;
+        if nodes2.is_empty() {
+            return Self::empty();
+        }
+        let children = |i: usize| [nodes2[i].first_index as usize, nodes2[i].first_index as usize + 1];
+        // Primitives under each node, from a preorder walked backwards.
+        let mut preorder = Vec::with_capacity(nodes2.len());
+        let mut todo = vec![0usize];
+        while let Some(i) = todo.pop() {
+            preorder.push(i);
+            if !nodes2[i].is_leaf() {
+                todo.extend(children(i));
+            }
+        }
+        let mut count = vec![0u32; nodes2.len()];
+        for &i in preorder.iter().rev() {
+            count[i] = if nodes2[i].is_leaf() { nodes2[i].prim_count } else { children(i).iter().map(|&c| count[c]).sum() };
+        }
+        let mut gathered = Vec::with_capacity(LEAF_SIZE);
+        let mut make_leaf = |group: &[usize], leaf: &mut dyn FnMut(&[u32]) -> u32| {
+            gathered.clear();
+            let mut todo = group.to_vec();
+            todo.reverse();
+            while let Some(j) = todo.pop() {
+                let n = &nodes2[j];
+                if n.is_leaf() {
+                    let first = n.first_index as usize;
+                    gathered.extend_from_slice(&bvh2.primitive_indices[first..first + n.prim_count as usize]);
+                } else {
+                    todo.extend(children(j).into_iter().rev());
+                }
+            }
+            leaf(&gathered)
+        };
+        if count[0] as usize <= LEAF_SIZE {
+            return Bvh4 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0 };
+        }
+        // Small subtrees side by side share a leaf (first fit, largest first): fuller packets
+        // and fewer child slots than one leaf each.
+        let pack = |small: &[usize]| {
+            let mut sorted = small.to_vec();
+            sorted.sort_by_key(|&k| std::cmp::Reverse(count[k]));
+            let mut bins: Vec<(u32, Vec<usize>)> = Vec::new();
+            for k in sorted {
+                match bins.iter_mut().find(|(n, _)| (n + count[k]) as usize <= LEAF_SIZE) {
+                    Some((n, group)) => {
+                        *n += count[k];
+                        group.push(k);
+                    }
+                    None => bins.push((count[k], vec![k])),
+                }
+            }
+            bins.into_iter().map(|(_, group)| group).collect::<Vec<_>>()
+        };
+        let mut nodes = Vec::with_capacity(nodes2.len() / 3);
+        let mut depth_max = 0;
+        // (binary node, its 4-wide node's parent and slot, depth)
+        let mut todo = vec![(0usize, usize::MAX, 0usize, 1usize)];
+        while let Some((i, parent, slot, depth)) = todo.pop() {
+            let index = nodes.len();
+            if parent != usize::MAX {
+                let p: &mut Node = &mut nodes[parent];
+                p.child[slot] = index as u32;
+            }
+            depth_max = depth_max.max(depth);
+            // Open the largest-area subtree too big for a leaf while the children still fit in
+            // four slots.
+            let (mut big, mut small): (Vec<usize>, Vec<usize>) = children(i).into_iter().partition(|&k| count[k] as usize > LEAF_SIZE);
+            let mut leaves = pack(&small);
+            while let Some(at) = (0..big.len()).max_by(|&a, &b| nodes2[big[a]].aabb().half_area().total_cmp(&nodes2[big[b]].aabb().half_area())) {
+                let mut big2 = big.clone();
+                let k = big2.swap_remove(at);
+                let mut small2 = small.clone();
+                for c in children(k) {
+                    if count[c] as usize > LEAF_SIZE { big2.push(c) } else { small2.push(c) }
+                }
+                let leaves2 = pack(&small2);
+                if big2.len() + leaves2.len() > 4 {
+                    break;
+                }
+                (big, small, leaves) = (big2, small2, leaves2);
+            }
+            let mut node = Node { bounds: [Vec4::INFINITY, Vec4::INFINITY, Vec4::INFINITY, Vec4::NEG_INFINITY, Vec4::NEG_INFINITY, Vec4::NEG_INFINITY], child: [EMPTY; 4] };
+            let groups = big.iter().map(std::slice::from_ref).chain(leaves.iter().map(Vec::as_slice));
+            for (slot, group) in groups.enumerate() {
+                for &k in group {
+                    let aabb = nodes2[k].aabb();
+                    for axis in 0..3 {
+                        node.bounds[axis][slot] = node.bounds[axis][slot].min(aabb.min[axis]);
+                        node.bounds[axis + 3][slot] = node.bounds[axis + 3][slot].max(aabb.max[axis]);
+                    }
+                }
+                if slot < big.len() {
+                    todo.push((group[0], index, slot, depth + 1));
+                } else {
+                    node.child[slot] = make_leaf(group, &mut leaf);
+                }
+            }
+            // Children still to build link themselves in when they are popped.
+            nodes.push(node);
+        }
+        Bvh4 { nodes, root: 0, stack_needed: 3 * depth_max + 1 }
+    }
+
+    /// Walks the nodes `r` enters within its (0, tmax), nearest child first, handing each
+    /// leaf to `leaf`, which may shorten `tmax` (a closer hit) and returns true to stop.
+    #[inline(always)]
+    fn traverse(&self, r: &BoxRay, tmax: &mut f32, mut leaf: impl FnMut(u32, &mut f32) -> bool) {
+        if self.root == EMPTY {
+            return;
+        }
+        let mut fixed = [(0u32, 0f32); STACK];
+        let mut heap = Vec::new();
+        let stack: &mut [(u32, f32)] = if self.stack_needed <= STACK {
+            &mut fixed
+        } else {
+            heap.resize(self.stack_needed, (0, 0.0));
+            &mut heap
+        };
+        let mut top = 0;
+        let mut current = self.root;
+        loop {
+            if current & LEAF != 0 {
+                if leaf(current, tmax) {
+                    return;
+                }
+            } else {
+                let node = &self.nodes[current as usize];
+                let (mut mask, t_enter) = node.intersect(r, *tmax);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        current = node.child[first];
+                        continue;
+                    }
+                    // Two or more: push them farthest first, keep the nearest.
+                    let mut hits = [(0u32, 0f32); 4];
+                    hits[0] = (node.child[first], t_enter[first]);
+                    let mut n = 1;
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let mut at = n;
+                        while at > 0 && hits[at - 1].1 < t_enter[i] {
+                            hits[at] = hits[at - 1];
+                            at -= 1;
+                        }
+                        hits[at] = (node.child[i], t_enter[i]);
+                        n += 1;
+                    }
+                    stack[top..top + n - 1].copy_from_slice(&hits[..n - 1]);
+                    top += n - 1;
+                    current = hits[n - 1].0;
+                    continue;
+                }
+            }
+            // Pop the nearest deferred child the ray can still reach.
+            loop {
+                if top == 0 {
+                    return;
+                }
+                top -= 1;
+                let (child, t) = stack[top];
+                if t <= *tmax {
+                    current = child;
+                    break;
+                }
+            }
+        }
+    }
+
+    fn memory_bytes(&self) -> usize {
+        std::mem::size_of_val(self.nodes.as_slice())
+    }
+}
+
+/// A leaf reference's first packet or shape and its size.
+#[inline(always)]
+fn leaf_range(code: u32) -> (usize, usize) {
+    ((code & 0x0fff_ffff) as usize, ((code >> 28) & 0b11) as usize + 1)
+}
+
+fn leaf_code(first: usize, size: usize) -> u32 {
+    debug_assert!(first < 1 << 28 && (1..=LEAF_SIZE).contains(&size));
+    LEAF | ((size as u32 - 1) << 28) | first as u32
+}
 
 pub struct Accel {
-    bvh: CwBvh,
-    /// The primitives in BVH order.
-    pub primitives: Vec<Primitive>,
+    triangles: Bvh4,
+    packets: Vec<Triangle4>,
+    /// Each packet's first primitive number; its lanes follow on.
+    packet_first: Vec<u32>,
+    shapes: Bvh4,
+    /// The analytic shapes, numbered from `triangle_count` on.
+    analytic: Vec<Primitive>,
+    triangle_count: u32,
     pub build_seconds: f64,
 }
 
-/// The closest hit: the primitive's index in BVH order and the ray parameter.
+/// The closest hit: the primitive's number, the ray parameter, and where the primitive is
+/// stored (a packet and lane, or an analytic shape).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Intersection {
     pub primitive: u32,
     pub t: f32,
+    slot: Slot,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Slot {
+    Lane { packet: u32, lane: u8 },
+    Analytic(u32),
+}
+
+fn build_bvh2(primitives: &[Primitive]) -> Bvh2 {
+    let params = BvhBuildParams::medium_build();
+    let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
+        params.ploc_search_distance,
+        primitives,
+        (0..primitives.len() as u32).collect(),
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    bvh2
 }
 
 impl Accel {
-    /// Builds over `primitives`; returns the structure and, for each primitive in BVH order,
-    /// its index in the input.
+    /// Builds over `primitives`; returns the structure and, for each primitive number, its
+    /// index in the input.
     pub fn build(primitives: &[Primitive]) -> (Self, Vec<u32>) {
         let start = Instant::now();
-        let mut bvh = if primitives.is_empty() {
-            CwBvh::default()
-        } else {
-            build_cwbvh(primitives, BvhBuildParams::medium_build(), &mut Duration::default())
-        };
-        // Traversal indexes the reordered primitives directly, so the BVH's own index map is
-        // not kept: 4 bytes a primitive.
-        let order = std::mem::take(&mut bvh.primitive_indices);
-        let primitives = order.iter().map(|&i| primitives[i as usize]).collect();
-        let accel = Accel { bvh, primitives, build_seconds: start.elapsed().as_secs_f64() };
+        let (tri_index, shape_index): (Vec<u32>, Vec<u32>) =
+            (0..primitives.len() as u32).partition(|&i| matches!(primitives[i as usize], Primitive::Triangle(_)));
+        let subset = |index: &[u32]| index.iter().map(|&i| primitives[i as usize]).collect::<Vec<_>>();
+        let (tris, others) = (subset(&tri_index), subset(&shape_index));
+        let mut order = Vec::with_capacity(primitives.len());
+        let (mut packets, mut packet_first) = (Vec::with_capacity(tris.len() / 2), Vec::with_capacity(tris.len() / 2));
+        let triangles = Bvh4::collapse(&build_bvh2(&tris), |leaf| {
+            let vertices: Vec<[Vec3; 3]> = leaf.iter().map(|&i| match tris[i as usize] {
+                Primitive::Triangle(v) => v,
+                _ => unreachable!("the triangle BVH holds triangles only"),
+            }).collect();
+            packet_first.push(order.len() as u32);
+            order.extend(leaf.iter().map(|&i| tri_index[i as usize]));
+            packets.push(Triangle4::new(&vertices));
+            leaf_code(packets.len() - 1, leaf.len())
+        });
+        let triangle_count = order.len() as u32;
+        let mut analytic = Vec::with_capacity(others.len());
+        let shapes = Bvh4::collapse(&build_bvh2(&others), |leaf| {
+            let first = analytic.len();
+            analytic.extend(leaf.iter().map(|&i| others[i as usize]));
+            order.extend(leaf.iter().map(|&i| shape_index[i as usize]));
+            leaf_code(first, leaf.len())
+        });
+        let accel = Accel { triangles, packets, packet_first, shapes, analytic, triangle_count, build_seconds: start.elapsed().as_secs_f64() };
         (accel, order)
     }
 
     /// The nearest intersection along o + t·d with t in (0, tmax).
     #[inline]
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
-        if self.primitives.is_empty() {
-            return None;
-        }
-        let (ray, prepared) = (obvhs_ray(o, d, tmax), geometry::Ray::new(o, d));
-        let mut hit = RayHit::none();
-        let found = self.bvh.ray_traverse(ray, &mut hit, |r, i| self.primitives[i].intersect(&prepared, r.tmin, r.tmax));
-        found.then_some(Intersection { primitive: hit.primitive_id, t: hit.t })
+        let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
+        let mut best = None;
+        let mut t_best = tmax;
+        self.shapes.traverse(&r, &mut t_best, |code, t_best| {
+            let (first, size) = leaf_range(code);
+            for (k, p) in self.analytic[first..first + size].iter().enumerate() {
+                let t = p.intersect(&ray, 0.0, *t_best);
+                if t < *t_best {
+                    *t_best = t;
+                    let index = (first + k) as u32;
+                    best = Some(Intersection { primitive: self.triangle_count + index, t, slot: Slot::Analytic(index) });
+                }
+            }
+            false
+        });
+        self.triangles.traverse(&r, &mut t_best, |code, t_best| {
+            let (packet, size) = leaf_range(code);
+            if let Some((lane, t)) = self.packets[packet].intersect(&ray, size, *t_best) {
+                *t_best = t;
+                let primitive = self.packet_first[packet] + lane as u32;
+                best = Some(Intersection { primitive, t, slot: Slot::Lane { packet: packet as u32, lane: lane as u8 } });
+            }
+            false
+        });
+        best
     }
 
     /// Whether anything lies along o + t·d for t in (0, tmax); stops at the first hit.
     #[inline]
     pub fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
-        if self.primitives.is_empty() {
-            return false;
+        let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
+        let mut hit = false;
+        let mut t = tmax;
+        self.shapes.traverse(&r, &mut t, |code, t| {
+            let (first, size) = leaf_range(code);
+            hit = self.analytic[first..first + size].iter().any(|p| p.intersect(&ray, 0.0, *t) < *t);
+            hit
+        });
+        if !hit {
+            self.triangles.traverse(&r, &mut t, |code, t| {
+                let (packet, size) = leaf_range(code);
+                hit = self.packets[packet].intersect(&ray, size, *t).is_some();
+                hit
+            });
         }
-        let (ray, prepared) = (obvhs_ray(o, d, tmax), geometry::Ray::new(o, d));
-        !self.bvh.ray_traverse_miss(ray, |r, i| self.primitives[i].intersect(&prepared, r.tmin, r.tmax))
+        hit
+    }
+
+    /// The primitive an intersection found.
+    pub fn primitive_at(&self, isect: &Intersection) -> Primitive {
+        match isect.slot {
+            Slot::Lane { packet, lane } => Primitive::Triangle(self.packets[packet as usize].triangle(lane as usize)),
+            Slot::Analytic(i) => self.analytic[i as usize],
+        }
+    }
+
+    /// Primitive number `id`.
+    pub fn primitive(&self, id: u32) -> Primitive {
+        if id >= self.triangle_count {
+            return self.analytic[(id - self.triangle_count) as usize];
+        }
+        let packet = self.packet_first.partition_point(|&first| first <= id) - 1;
+        Primitive::Triangle(self.packets[packet].triangle((id - self.packet_first[packet]) as usize))
+    }
+
+    /// Every primitive, by number.
+    pub fn primitives(&self) -> impl Iterator<Item = Primitive> + '_ {
+        let lanes = self.packet_first.iter().enumerate().flat_map(move |(p, &first)| {
+            let end = self.packet_first.get(p + 1).copied().unwrap_or(self.triangle_count);
+            (0..(end - first) as usize).map(move |lane| Primitive::Triangle(self.packets[p].triangle(lane)))
+        });
+        lanes.chain(self.analytic.iter().copied())
+    }
+
+    pub fn len(&self) -> usize {
+        self.triangle_count as usize + self.analytic.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// Bytes held by the BVH nodes and the primitives.
     pub fn memory_bytes(&self) -> usize {
-        std::mem::size_of_val(self.bvh.nodes.as_slice()) + self.primitives.len() * std::mem::size_of::<Primitive>()
+        self.triangles.memory_bytes()
+            + self.shapes.memory_bytes()
+            + std::mem::size_of_val(self.packets.as_slice())
+            + std::mem::size_of_val(self.packet_first.as_slice())
+            + std::mem::size_of_val(self.analytic.as_slice())
     }
-}
-
-/// obvhs 0.4 picks each slab's near plane by `direction < 0` but inverts -0.0 to a huge
-/// *negative* number (`signum(-0.0) = -1`), so a ray with a -0.0 component (e.g. -Vec3::Z)
-/// missed everything. Adding +0.0 turns -0.0 into +0.0 and changes nothing else.
-fn obvhs_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
-    Ray::new(o.into(), (d + Vec3::ZERO).into(), 0.0, tmax)
 }
 
 #[cfg(test)]
@@ -103,5 +479,90 @@ mod tests {
             assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
             assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
         }
+    }
+
+    /// Brute force over `prims`: the nearest t in (0, tmax) and which primitive.
+    fn nearest(prims: &[Primitive], o: Vec3, d: Vec3, tmax: f32) -> Option<(usize, f32)> {
+        let ray = geometry::Ray::new(o, d);
+        prims.iter().enumerate().map(|(i, p)| (i, p.intersect(&ray, 0.0, tmax))).filter(|&(_, t)| t < tmax).min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    fn random_scene(rng: &mut rand_pcg::Pcg32, triangles: usize) -> Vec<Primitive> {
+        use rand::Rng;
+        let mut v = || Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
+        let mut prims: Vec<Primitive> = (0..triangles)
+            .map(|_| {
+                let c = v() * 4.0;
+                Primitive::Triangle([c + v() * 0.3, c + v() * 0.3, c + v() * 0.3])
+            })
+            .collect();
+        prims.push(Primitive::Quad { corner: Vec3::new(-5.0, -4.5, -5.0), edge1: Vec3::X * 10.0, edge2: Vec3::Z * 10.0 });
+        for _ in 0..6 {
+            prims.push(Primitive::Sphere { center: v() * 4.0, radius: 0.5 });
+        }
+        prims.push(Primitive::Cylinder { base: v(), axis: Vec3::Y, height: 2.0, radius: 0.3 });
+        prims
+    }
+
+    /// Against brute force over every primitive, on random rays through a random scene:
+    /// the same nearest primitive at the same t (the packet test is the scalar test, lane by
+    /// lane), and the same answer to every shadow query.
+    #[test]
+    fn closest_and_any_hit_match_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(7);
+        for triangles in [0, 1, 3, 5, 17, 2000] {
+            let prims = random_scene(&mut rng, triangles);
+            let (accel, order) = Accel::build(&prims);
+            assert_eq!(accel.len(), prims.len());
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert!(sorted.iter().enumerate().all(|(i, &j)| i as u32 == j), "order is a permutation");
+            assert!(accel.primitives().zip(&order).all(|(p, &j)| p == prims[j as usize]), "numbering follows `order`");
+            let (mut hits, mut blocked) = (0, 0);
+            for _ in 0..4000 {
+                let o = Vec3::new(rng.random(), rng.random(), rng.random()) * 12.0 - 6.0;
+                let d = (Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0).normalize();
+                let tmax = if rng.random::<f32>() < 0.5 { f32::INFINITY } else { rng.random::<f32>() * 8.0 };
+                let expected = nearest(&prims, o, d, tmax);
+                let got = accel.intersect(o, d, tmax);
+                assert_eq!(got.map(|h| (order[h.primitive as usize] as usize, h.t)), expected, "{o} {d} {tmax}");
+                if let Some(h) = got {
+                    assert_eq!(accel.primitive_at(&h), prims[order[h.primitive as usize] as usize]);
+                    assert_eq!(accel.primitive(h.primitive), accel.primitive_at(&h));
+                    hits += 1;
+                }
+                let shadow = accel.occluded(o, d, tmax);
+                assert_eq!(shadow, expected.is_some(), "{o} {d} {tmax}");
+                blocked += shadow as u32;
+            }
+            assert!(hits > 400 && blocked == hits, "{triangles} triangles: {hits} hits");
+        }
+    }
+
+    /// Nested triangles, each 1.006× the last, build a tree far deeper than the fixed traversal
+    /// stack; traversal then takes a heap stack and stays exact.
+    #[test]
+    fn deep_trees_traverse_with_a_heap_stack() {
+        use rand::{Rng, SeedableRng};
+        let prims: Vec<Primitive> = (0..2000)
+            .map(|k| {
+                let (s, z) = (1.006f32.powi(k - 1000), k as f32 * 0.003);
+                Primitive::Triangle([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)])
+            })
+            .collect();
+        let (accel, order) = Accel::build(&prims);
+        assert!(accel.triangles.stack_needed > STACK, "stack needed: {}", accel.triangles.stack_needed);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let o = Vec3::new(rng.random::<f32>() - 0.5, rng.random::<f32>() - 0.5, rng.random::<f32>() * 6.0 - 1.0) * Vec3::new(4.0, 4.0, 1.0);
+            let d = (Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0).normalize();
+            let expected = nearest(&prims, o, d, f32::INFINITY);
+            assert_eq!(accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)), expected);
+            assert_eq!(accel.occluded(o, d, f32::INFINITY), expected.is_some());
+            hits += expected.is_some() as u32;
+        }
+        assert!(hits > 500, "{hits}");
     }
 }

@@ -154,13 +154,12 @@ pub fn primary_rays(scene: &Scene, spp: u32) -> Vec<Ray> {
 /// surface it was seen from (incoherent, as bounces are), and a shadow ray to a point on a
 /// light picked by power. Rays that missed make neither.
 pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
-    let prims = &scene.accel.primitives;
     let hits: Vec<(usize, crate::geometry::Hit, Vec3)> = primary
         .par_iter()
         .enumerate()
         .filter_map(|(i, r)| {
             let isect = scene.accel.intersect(r.o, r.d, r.tmax)?;
-            Some((i, prims[isect.primitive as usize].hit(r.o, r.d, isect.t), r.d))
+            Some((i, scene.accel.primitive_at(&isect).hit(r.o, r.d, isect.t), r.d))
         })
         .collect();
     let mut bounce = Vec::with_capacity(hits.len());
@@ -170,7 +169,7 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
         let n = if hit.ng.dot(d) < 0.0 { hit.ng } else { -hit.ng };
         let wi = Frame::from_normal(n).to_world(sample_cosine_hemisphere(sampler.get2()));
         bounce.push(Ray { o: hit.spawn_origin(wi), d: wi, tmax: f32::INFINITY });
-        if let Some(ls) = scene.lights.sample(hit.p, sampler.get1(), sampler.get2(), prims) {
+        if let Some(ls) = scene.lights.sample(hit.p, sampler.get1(), sampler.get2()) {
             let (o, d, tmax) = ls.shadow_ray(&hit);
             shadow.push(Ray { o, d, tmax });
         }
@@ -240,8 +239,8 @@ pub fn path_trace(scene: &Scene, threads: usize) -> Result<PathRate> {
 /// that another ray tracer can be timed on the same work.
 pub fn dump(scene: &Scene, rays: &[Ray], triangles_path: &Path, rays_path: &Path) -> Result<()> {
     let mut tris: Vec<f32> = Vec::new();
-    for p in &scene.accel.primitives {
-        match *p {
+    for p in scene.accel.primitives() {
+        match p {
             Primitive::Triangle(v) => tris.extend(v.iter().flat_map(|v| v.to_array())),
             Primitive::Quad { corner, edge1, edge2 } => {
                 for v in [corner, corner + edge1, corner + edge1 + edge2, corner, corner + edge1 + edge2, corner + edge2] {
@@ -329,7 +328,8 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         let load_seconds = start.elapsed().as_secs_f64();
         let s = scene.settings;
         progress(&format!("{name}: BVH builds"));
-        let (build_1, build_all) = (build_seconds(&scene.accel.primitives, 1, 3)?, build_seconds(&scene.accel.primitives, plan.threads, 3)?);
+        let primitives: Vec<Primitive> = scene.accel.primitives().collect();
+        let (build_1, build_all) = (build_seconds(&primitives, 1, 3)?, build_seconds(&primitives, plan.threads, 3)?);
         progress(&format!("{name}: ray batches"));
         let primary = primary_rays(&scene, plan.rays_spp);
         let (bounce, shadow) = secondary_rays(&scene, &primary);
@@ -366,13 +366,13 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             height: s.height,
             spp: s.spp,
             max_bounces: s.max_bounces,
-            primitives: scene.accel.primitives.len(),
+            primitives: scene.accel.len(),
             triangles: scene.triangles,
             load_seconds,
             build_seconds_1_thread: build_1,
             build_seconds_all_threads: build_all,
             memory_bytes,
-            bytes_per_triangle: (scene.triangles * 2 > scene.accel.primitives.len()).then(|| memory_bytes as f64 / scene.triangles as f64),
+            bytes_per_triangle: (scene.triangles * 2 > scene.accel.len()).then(|| memory_bytes as f64 / scene.triangles as f64),
             coherent,
             incoherent,
             incoherent_1_thread,

@@ -1,7 +1,7 @@
 //! Primitives and their ray intersections: watertight triangles and the analytic sphere,
 //! open cylinder and parallelogram ("quad"). A scene models a sphere as a sphere.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 use obvhs::aabb::Aabb;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -124,6 +124,8 @@ pub struct Ray {
     shear: Vec3,
     /// Which of the six permutations (kx, ky, kz): an index into `intersect_triangle`'s match.
     permutation: u8,
+    /// The permutation itself, for `Triangle4`, which indexes its lanes at run time.
+    axes: [u8; 3],
 }
 
 impl Ray {
@@ -136,7 +138,7 @@ impl Ray {
             std::mem::swap(&mut kx, &mut ky);
         }
         let shear = Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-        Ray { o, d, shear, permutation: (2 * kz + negative as usize) as u8 }
+        Ray { o, d, shear, permutation: (2 * kz + negative as usize) as u8, axes: [kx as u8, ky as u8, kz as u8] }
     }
 }
 
@@ -180,6 +182,68 @@ fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &R
     let t_scaled = e0 * a.z + e1 * b.z + e2 * c.z;
     let t = t_scaled / det;
     (t > 0.0 && t.is_finite()).then(|| (t, Vec2::new(e1 / det, e2 / det)))
+}
+
+/// Up to four triangles in SIMD lanes ([vertex][axis], one triangle per lane), tested against
+/// one ray at once by the same watertight test, step for step, as `intersect_triangle`: the
+/// lanes give bit-identical t. Unused lanes repeat the last triangle.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+pub struct Triangle4 {
+    v: [[Vec4; 3]; 3],
+}
+
+impl Triangle4 {
+    /// Packs 1 to 4 triangles.
+    pub fn new(triangles: &[[Vec3; 3]]) -> Self {
+        let lane = |i: usize| triangles[i.min(triangles.len() - 1)];
+        let v = std::array::from_fn(|k| std::array::from_fn(|axis| Vec4::from_array(std::array::from_fn(|i| lane(i)[k][axis]))));
+        Self { v }
+    }
+
+    pub fn triangle(&self, lane: usize) -> [Vec3; 3] {
+        std::array::from_fn(|k| Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane]))
+    }
+
+    /// The nearest of the first `count` triangles hit in (0, tmax): its lane and t.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, count: usize, tmax: f32) -> Option<(usize, f32)> {
+        let [kx, ky, kz] = ray.axes.map(usize::from);
+        let (o, s) = (ray.o.to_array(), ray.shear);
+        let rel = |p: &[Vec4; 3]| {
+            let qz = p[kz] - Vec4::splat(o[kz]);
+            (p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz, p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz, Vec4::splat(s.z) * qz)
+        };
+        let (a, b, c) = (rel(&self.v[0]), rel(&self.v[1]), rel(&self.v[2]));
+        let e0 = b.0 * c.1 - b.1 * c.0;
+        let e1 = c.0 * a.1 - c.1 * a.0;
+        let e2 = a.0 * b.1 - a.1 * b.0;
+        let lanes = (1u32 << count) - 1;
+        let zero = Vec4::ZERO;
+        if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask() & lanes != 0 {
+            // An edge through the ray exactly: the scalar test redoes it in f64.
+            return (0..count)
+                .filter_map(|i| intersect_triangle(self.triangle(i), ray).map(|(t, _)| (i, t)))
+                .filter(|&(_, t)| t < tmax)
+                .min_by(|x, y| x.1.total_cmp(&y.1));
+        }
+        let negative = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
+        let positive = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
+        let det = e0 + e1 + e2;
+        let t = (e0 * a.2 + e1 * b.2 + e2 * c.2) / det;
+        // t > 0 and t < tmax also reject det = 0 (t = ±inf or NaN) and non-finite t.
+        let hit = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(tmax.min(f32::MAX)));
+        let mut mask = hit.bitmask() & lanes;
+        let mut best: Option<(usize, f32)> = None;
+        while mask != 0 {
+            let i = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if best.is_none_or(|(_, tb)| t[i] < tb) {
+                best = Some((i, t[i]));
+            }
+        }
+        best
+    }
 }
 
 /// The roots t_near <= t_far of |q + t·d|² = r², or None. The discriminant is written as

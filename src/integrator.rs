@@ -44,7 +44,6 @@ fn reflectance(m: &crate::brdf::Material) -> Vec3 {
 /// Traces one path from `o` along the unit `d`.
 pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
     let settings = &scene.settings;
-    let primitives = &scene.accel.primitives;
     let lights = &scene.lights;
     let mut out = PathSample::default();
     let mut l = Vec3::ZERO;
@@ -62,11 +61,11 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
             }
             break;
         };
-        let hit = primitives[isect.primitive as usize].hit(o, d, isect.t);
+        let hit = scene.accel.primitive_at(&isect).hit(o, d, isect.t);
         // Emit.
         let le = lights.emitted(isect.primitive, hit.ng, d);
         if le != Vec3::ZERO {
-            let w = if depth == 0 { 1.0 } else { power_heuristic(brdf_pdf, lights.pdf_area(isect.primitive, from, hit.p, hit.ng, primitives)) };
+            let w = if depth == 0 { 1.0 } else { power_heuristic(brdf_pdf, lights.pdf_area(isect.primitive, from, hit.p, hit.ng)) };
             l += beta * le * w;
         }
         if depth == settings.max_bounces {
@@ -78,7 +77,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
-        if let Some(ls) = lights.sample(hit.p, sampler.get1(), sampler.get2(), primitives) {
+        if let Some(ls) = lights.sample(hit.p, sampler.get1(), sampler.get2()) {
             if ls.wi.dot(sp.ng) > 0.0 {
                 let wi = sp.frame.to_local(ls.wi);
                 let e = sp.material.eval(wo, wi, settings.sampling);

@@ -13,8 +13,10 @@ pub fn luminance(c: Vec3) -> f32 {
 
 #[derive(Clone, Copy, Debug)]
 pub struct AreaLight {
-    /// Index of the emitting primitive, in BVH order.
+    /// The emitting primitive's number (the acceleration structure's order), and the
+    /// primitive itself, so that sampling it needs no look-up.
     pub primitive: u32,
+    pub shape: Primitive,
     pub radiance: Vec3,
 }
 
@@ -141,23 +143,21 @@ pub struct Lights {
     pub environment: Option<Environment>,
     /// Over `area`, then the environment as the last entry when there is one.
     pick: Option<Distribution1D>,
-    /// For each primitive in BVH order, its index in `area`, or u32::MAX.
-    light_of_primitive: Vec<u32>,
+    /// (primitive number, index in `area`) for each area light, sorted by primitive: a
+    /// look-up per hit, with no per-primitive table for the many that do not emit.
+    light_of_primitive: Vec<(u32, u32)>,
 }
 
 impl Lights {
     /// `scene_radius` sizes the environment's power (π L̄ over a disc of that radius).
-    pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, primitives: &[Primitive], scene_radius: f32) -> Self {
-        let mut power: Vec<f32> =
-            area.iter().map(|l| PI * luminance(l.radiance) * primitives[l.primitive as usize].area()).collect();
+    pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, scene_radius: f32) -> Self {
+        let mut power: Vec<f32> = area.iter().map(|l| PI * luminance(l.radiance) * l.shape.area()).collect();
         if let Some(env) = &environment {
             power.push(PI * luminance(env.mean_radiance()) * PI * scene_radius * scene_radius);
         }
         let pick = (!power.is_empty()).then(|| Distribution1D::new(power));
-        let mut light_of_primitive = vec![u32::MAX; primitives.len()];
-        for (i, l) in area.iter().enumerate() {
-            light_of_primitive[l.primitive as usize] = i as u32;
-        }
+        let mut light_of_primitive: Vec<(u32, u32)> = area.iter().enumerate().map(|(i, l)| (l.primitive, i as u32)).collect();
+        light_of_primitive.sort_unstable();
         Self { area, environment, pick, light_of_primitive }
     }
 
@@ -165,29 +165,30 @@ impl Lights {
         self.pick.is_none()
     }
 
+    fn light_of(&self, prim: u32) -> Option<usize> {
+        let at = self.light_of_primitive.binary_search_by_key(&prim, |&(p, _)| p).ok()?;
+        Some(self.light_of_primitive[at].1 as usize)
+    }
+
     /// The emitted radiance leaving primitive `prim` toward `-d` at a point with geometric
     /// normal `ng` (one-sided: only on the side ng faces).
     pub fn emitted(&self, prim: u32, ng: Vec3, d: Vec3) -> Vec3 {
-        match self.light_of_primitive[prim as usize] {
-            u32::MAX => Vec3::ZERO,
-            i if ng.dot(d) < 0.0 => self.area[i as usize].radiance,
+        match self.light_of(prim) {
+            Some(i) if ng.dot(d) < 0.0 => self.area[i].radiance,
             _ => Vec3::ZERO,
         }
     }
 
     /// The density with which `sample` from `p` reaches point `q` (normal `ng`) on primitive `prim`.
-    pub fn pdf_area(&self, prim: u32, p: Vec3, q: Vec3, ng: Vec3, primitives: &[Primitive]) -> f32 {
-        let (Some(pick), i) = (&self.pick, self.light_of_primitive[prim as usize]) else { return 0.0 };
-        if i == u32::MAX {
-            return 0.0;
-        }
+    pub fn pdf_area(&self, prim: u32, p: Vec3, q: Vec3, ng: Vec3) -> f32 {
+        let (Some(pick), Some(i)) = (&self.pick, self.light_of(prim)) else { return 0.0 };
         let to = q - p;
         let d2 = to.length_squared();
         let cos_l = ng.dot(-to).max(0.0) / d2.sqrt();
         if cos_l <= 0.0 {
             return 0.0;
         }
-        pick.discrete_pdf(i as usize) * d2 / (cos_l * primitives[prim as usize].area())
+        pick.discrete_pdf(i) * d2 / (cos_l * self.area[i].shape.area())
     }
 
     /// The density with which `sample` picks the environment and direction `d`.
@@ -199,7 +200,7 @@ impl Lights {
     }
 
     /// Picks a light by power with `u_pick` and a point on it with `u`, as seen from `p`.
-    pub fn sample(&self, p: Vec3, u_pick: f32, u: Vec2, primitives: &[Primitive]) -> Option<LightSample> {
+    pub fn sample(&self, p: Vec3, u_pick: f32, u: Vec2) -> Option<LightSample> {
         let pick = self.pick.as_ref()?;
         let (i, _) = pick.sample_discrete(u_pick);
         let pick_pdf = pick.discrete_pdf(i);
@@ -209,7 +210,7 @@ impl Lights {
             return (pdf > 0.0).then(|| LightSample { wi, point: None, radiance: env.radiance(wi), pdf: pick_pdf * pdf, offset: 0.0 });
         }
         let light = self.area[i];
-        let prim = &primitives[light.primitive as usize];
+        let prim = &light.shape;
         let (q, ng, offset) = sample_area(prim, u)?;
         let to = q - p;
         let d2 = to.length_squared();

@@ -148,10 +148,10 @@ impl Builder {
         for (bvh_index, &original) in order.iter().enumerate() {
             position[original as usize] = bvh_index as u32;
         }
-        let area = self.emitters.iter().map(|&(p, radiance)| AreaLight { primitive: position[p as usize], radiance }).collect();
+        let area = self.emitters.iter().map(|&(p, radiance)| AreaLight { primitive: position[p as usize], shape: self.primitives[p as usize], radiance }).collect();
         let (lo, hi) = self.primitives.iter().map(Primitive::bounds).fold((Vec3::MAX, Vec3::MIN), |(a, b), (c, d)| (a.min(c), b.max(d)));
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
-        let lights = Lights::new(area, environment, &accel.primitives, radius);
+        let lights = Lights::new(area, environment, radius);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
         let vertex_data = self.meshes.iter().any(|m| !m.triangles.is_empty());
         Scene {

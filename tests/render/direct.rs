@@ -52,11 +52,11 @@ fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
         return None;
     }
     let p = o + (-b - disc.sqrt()) * d;
-    let prim = s.accel.primitives.iter().position(|p| matches!(p, Primitive::Sphere { .. })).unwrap() as u32;
-    let hit = s.accel.primitives[prim as usize].hit(o, d, (-b - disc.sqrt()) as f32);
+    let prim = s.accel.primitives().position(|p| matches!(p, Primitive::Sphere { .. })).unwrap() as u32;
+    let hit = s.accel.primitive(prim).hit(o, d, (-b - disc.sqrt()) as f32);
     let sp = s.shade(prim, hit, d);
     let wo = sp.frame.to_local(-d);
-    let &Primitive::Quad { corner, edge1, edge2 } = s.accel.primitives.iter().find(|p| matches!(p, Primitive::Quad { .. })).unwrap() else { unreachable!() };
+    let Primitive::Quad { corner, edge1, edge2 } = s.accel.primitives().find(|p| matches!(p, Primitive::Quad { .. })).unwrap() else { unreachable!() };
     let n_light = edge1.cross(edge2);
     let area = n_light.length() as f64;
     let n_light = n_light.normalize();
@@ -170,14 +170,14 @@ radiance = 10.0
             lo = -size / 2.0,
             hi = size / 2.0
         ));
-        let ground = s.accel.primitives.iter().position(|p| matches!(p, Primitive::Quad { edge1, .. } if edge1.x == size)).unwrap();
+        let ground = s.accel.primitives().position(|p| matches!(p, Primitive::Quad { edge1, .. } if edge1.x == size)).unwrap();
         let mut sampler = lobe::sampler::Sampler::new(lobe::sampler::SamplerKind::Independent, 1, 2, 3);
         let mut shadowed = 0;
         for k in 0..2000 {
             let p = Vec3::new(-3.0 + 6.0 * sampler.get1(), 0.0, -3.0 + 6.0 * sampler.get1());
             let o = p + Vec3::Y;
-            let hit = s.accel.primitives[ground].hit(o, -Vec3::Y, 1.0);
-            let ls = s.lights.sample(hit.p, sampler.get1(), sampler.get2(), &s.accel.primitives).expect("one light, in view");
+            let hit = s.accel.primitive(ground as u32).hit(o, -Vec3::Y, 1.0);
+            let ls = s.lights.sample(hit.p, sampler.get1(), sampler.get2()).expect("one light, in view");
             let (so, d, tmax) = ls.shadow_ray(&hit);
             shadowed += s.accel.occluded(so, d, tmax) as u32;
             assert!(tmax > 0.0, "sample {k}");
