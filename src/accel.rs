@@ -1,21 +1,22 @@
-//! The acceleration structure: two 4-wide BVHs, one over the triangles (leaves of up to four,
-//! packed into SIMD lanes) and one over the analytic shapes (leaves of up to four, tested one
-//! by one). obvhs builds a binary BVH (PLOC plus reinsertion); it is collapsed here into 4-wide
+//! The acceleration structure: three 4-wide BVHs, over the triangles and over the quads
+//! (leaves of up to four, packed into SIMD lanes and tested at once) and over the spheres and
+//! cylinders (leaves of up to four, tested one by one). obvhs builds a binary BVH (PLOC plus reinsertion); it is collapsed here into 4-wide
 //! nodes whose child boxes are tested in one SIMD step, with the children visited nearest
 //! first. obvhs's own CWBVH was the first choice and was measured at 0.26–0.40× Embree's
 //! incoherent ray rate (see docs/performance.md): its 8-bit child boxes cost more to decode on
 //! a CPU than full-precision ones cost to load.
 //!
 //! Primitives are numbered in traversal order: triangles first, leaf by leaf and lane by
-//! lane, then the analytic shapes; the rest of the scene indexes its per-primitive data by
+//! lane, then quads, then spheres and cylinders; the rest of the scene indexes its per-primitive data by
 //! that number.
 
-use crate::geometry::{self, Primitive, Triangle4};
-use glam::{Vec3, Vec4};
+use crate::geometry::{self, Hit, Primitive, Quad4, Triangle4};
+use glam::{Vec2, Vec3, Vec4};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::ploc::PlocBuilder;
+use std::mem::MaybeUninit;
 use std::time::Instant;
 
 /// Primitives per leaf: one SIMD packet of triangles.
@@ -207,12 +208,14 @@ impl Bvh4 {
         if self.root == EMPTY {
             return;
         }
-        let mut fixed = [(0u32, 0f32); STACK];
+        // Entries are written before they are read (`top` counts them), so the stack need not
+        // be cleared: zeroing it cost ~1 % of a render.
+        let mut fixed = [MaybeUninit::<(u32, f32)>::uninit(); STACK];
         let mut heap = Vec::new();
-        let stack: &mut [(u32, f32)] = if self.stack_needed <= STACK {
+        let stack: &mut [MaybeUninit<(u32, f32)>] = if self.stack_needed <= STACK {
             &mut fixed
         } else {
-            heap.resize(self.stack_needed, (0, 0.0));
+            heap.resize(self.stack_needed, MaybeUninit::uninit());
             &mut heap
         };
         let mut top = 0;
@@ -247,8 +250,10 @@ impl Bvh4 {
                         hits[at] = (node.child[i], t_enter[i]);
                         n += 1;
                     }
-                    stack[top..top + n - 1].copy_from_slice(&hits[..n - 1]);
-                    top += n - 1;
+                    for &entry in &hits[..n - 1] {
+                        stack[top] = MaybeUninit::new(entry);
+                        top += 1;
+                    }
                     current = hits[n - 1].0;
                     continue;
                 }
@@ -259,7 +264,8 @@ impl Bvh4 {
                     return;
                 }
                 top -= 1;
-                let (child, t) = stack[top];
+                // SAFETY: entries below `top` were written by the pushes above.
+                let (child, t) = unsafe { stack[top].assume_init() };
                 if t <= *tmax {
                     current = child;
                     break;
@@ -284,30 +290,154 @@ fn leaf_code(first: usize, size: usize) -> u32 {
     LEAF | ((size as u32 - 1) << 28) | first as u32
 }
 
-pub struct Accel {
-    triangles: Bvh4,
-    packets: Vec<Triangle4>,
+/// A kind of primitive tested four at a time.
+trait Packet: Sized {
+    /// Whether this kind packs `p`, and its data if so.
+    fn data(p: &Primitive) -> Option<[Vec3; 3]>;
+    fn pack(lanes: &[[Vec3; 3]]) -> Self;
+    fn unpack(&self, lane: usize) -> Primitive;
+    /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`).
+    fn intersect(&self, ray: &geometry::Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)>;
+    /// The hit on lane `lane` at surface coordinates `uv`.
+    fn hit(&self, lane: usize, uv: Vec2) -> Hit;
+}
+
+impl Packet for Triangle4 {
+    fn data(p: &Primitive) -> Option<[Vec3; 3]> {
+        if let Primitive::Triangle(v) = *p { Some(v) } else { None }
+    }
+    fn pack(lanes: &[[Vec3; 3]]) -> Self {
+        Triangle4::new(lanes)
+    }
+    fn unpack(&self, lane: usize) -> Primitive {
+        Primitive::Triangle(self.triangle(lane))
+    }
+    #[inline(always)]
+    fn intersect(&self, ray: &geometry::Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        Triangle4::intersect(self, ray, count, tmax)
+    }
+    fn hit(&self, lane: usize, uv: Vec2) -> Hit {
+        geometry::triangle_hit(self.triangle(lane), uv)
+    }
+}
+
+impl Packet for Quad4 {
+    fn data(p: &Primitive) -> Option<[Vec3; 3]> {
+        if let Primitive::Quad { corner, edge1, edge2 } = *p { Some([corner, edge1, edge2]) } else { None }
+    }
+    fn pack(lanes: &[[Vec3; 3]]) -> Self {
+        Quad4::new(lanes)
+    }
+    fn unpack(&self, lane: usize) -> Primitive {
+        let [corner, edge1, edge2] = self.quad(lane);
+        Primitive::Quad { corner, edge1, edge2 }
+    }
+    #[inline(always)]
+    fn intersect(&self, ray: &geometry::Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        Quad4::intersect(self, ray, count, tmax)
+    }
+    fn hit(&self, lane: usize, uv: Vec2) -> Hit {
+        geometry::quad_hit(self.quad(lane), uv)
+    }
+}
+
+/// One kind of primitive in packets under its own 4-wide BVH.
+struct Packed<P> {
+    bvh: Bvh4,
+    packets: Vec<P>,
     /// Each packet's first primitive number; its lanes follow on.
-    packet_first: Vec<u32>,
+    first: Vec<u32>,
+}
+
+impl<P: Packet> Packed<P> {
+    /// Packs the primitives of this kind among `primitives`, numbering them from
+    /// `order.len()` on and appending their input indices to `order`.
+    fn build(primitives: &[Primitive], order: &mut Vec<u32>) -> Self {
+        let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) =
+            primitives.iter().enumerate().filter_map(|(i, p)| Some((i as u32, P::data(p)?))).unzip();
+        let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
+        let (mut packets, mut first) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
+        let bvh = Bvh4::collapse(&build_bvh2(&kind), |leaf| {
+            let lanes: Vec<[Vec3; 3]> = leaf.iter().map(|&i| data[i as usize]).collect();
+            first.push(order.len() as u32);
+            order.extend(leaf.iter().map(|&i| index[i as usize]));
+            packets.push(P::pack(&lanes));
+            leaf_code(packets.len() - 1, leaf.len())
+        });
+        Packed { bvh, packets, first }
+    }
+
+    /// The nearest hit closer than `t_best`, as (packet, lane, uv), shortening `t_best`.
+    #[inline(always)]
+    fn intersect(&self, r: &BoxRay, ray: &geometry::Ray, t_best: &mut f32) -> Option<(u32, u8, Vec2)> {
+        let mut best = None;
+        self.bvh.traverse(r, t_best, |code, t_best| {
+            let (packet, size) = leaf_range(code);
+            if let Some((lane, t, uv)) = self.packets[packet].intersect(ray, size, *t_best) {
+                *t_best = t;
+                best = Some((packet as u32, lane as u8, uv));
+            }
+            false
+        });
+        best
+    }
+
+    #[inline(always)]
+    fn occluded(&self, r: &BoxRay, ray: &geometry::Ray, tmax: f32) -> bool {
+        let mut hit = false;
+        self.bvh.traverse(r, &mut { tmax }, |code, t| {
+            let (packet, size) = leaf_range(code);
+            hit = self.packets[packet].intersect(ray, size, *t).is_some();
+            hit
+        });
+        hit
+    }
+
+    /// Primitive number `id`, which this set must hold.
+    fn primitive(&self, id: u32) -> Primitive {
+        let packet = self.first.partition_point(|&first| first <= id) - 1;
+        self.packets[packet].unpack((id - self.first[packet]) as usize)
+    }
+
+    /// Each primitive, by number, up to number `end` (this set's last + 1).
+    fn primitives(&self, end: u32) -> impl Iterator<Item = Primitive> + '_ {
+        self.first.iter().enumerate().flat_map(move |(p, &first)| {
+            let next = self.first.get(p + 1).copied().unwrap_or(end);
+            (0..(next - first) as usize).map(move |lane| self.packets[p].unpack(lane))
+        })
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.bvh.memory_bytes() + std::mem::size_of_val(self.packets.as_slice()) + std::mem::size_of_val(self.first.as_slice())
+    }
+}
+
+pub struct Accel {
+    triangles: Packed<Triangle4>,
+    quads: Packed<Quad4>,
+    /// Spheres and cylinders, one by one.
     shapes: Bvh4,
-    /// The analytic shapes, numbered from `triangle_count` on.
     analytic: Vec<Primitive>,
-    triangle_count: u32,
+    /// Where the numbers of quads and of `analytic` start.
+    quads_from: u32,
+    analytic_from: u32,
     pub build_seconds: f64,
 }
 
-/// The closest hit: the primitive's number, the ray parameter, and where the primitive is
-/// stored (a packet and lane, or an analytic shape).
+/// The closest hit: the primitive's number, the ray parameter, where the primitive is
+/// stored and, for packed primitives, the surface coordinates the test found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Intersection {
     pub primitive: u32,
     pub t: f32,
     slot: Slot,
+    uv: Vec2,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Slot {
-    Lane { packet: u32, lane: u8 },
+    Triangle { packet: u32, lane: u8 },
+    Quad { packet: u32, lane: u8 },
     Analytic(u32),
 }
 
@@ -329,113 +459,101 @@ impl Accel {
     /// index in the input.
     pub fn build(primitives: &[Primitive]) -> (Self, Vec<u32>) {
         let start = Instant::now();
-        let (tri_index, shape_index): (Vec<u32>, Vec<u32>) =
-            (0..primitives.len() as u32).partition(|&i| matches!(primitives[i as usize], Primitive::Triangle(_)));
-        let subset = |index: &[u32]| index.iter().map(|&i| primitives[i as usize]).collect::<Vec<_>>();
-        let (tris, others) = (subset(&tri_index), subset(&shape_index));
         let mut order = Vec::with_capacity(primitives.len());
-        let (mut packets, mut packet_first) = (Vec::with_capacity(tris.len() / 2), Vec::with_capacity(tris.len() / 2));
-        let triangles = Bvh4::collapse(&build_bvh2(&tris), |leaf| {
-            let vertices: Vec<[Vec3; 3]> = leaf.iter().map(|&i| match tris[i as usize] {
-                Primitive::Triangle(v) => v,
-                _ => unreachable!("the triangle BVH holds triangles only"),
-            }).collect();
-            packet_first.push(order.len() as u32);
-            order.extend(leaf.iter().map(|&i| tri_index[i as usize]));
-            packets.push(Triangle4::new(&vertices));
-            leaf_code(packets.len() - 1, leaf.len())
-        });
-        let triangle_count = order.len() as u32;
+        let triangles = Packed::build(primitives, &mut order);
+        let quads_from = order.len() as u32;
+        let quads = Packed::build(primitives, &mut order);
+        let analytic_from = order.len() as u32;
+        let index: Vec<u32> = (0..primitives.len() as u32)
+            .filter(|&i| matches!(primitives[i as usize], Primitive::Sphere { .. } | Primitive::Cylinder { .. }))
+            .collect();
+        let others: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let mut analytic = Vec::with_capacity(others.len());
         let shapes = Bvh4::collapse(&build_bvh2(&others), |leaf| {
             let first = analytic.len();
             analytic.extend(leaf.iter().map(|&i| others[i as usize]));
-            order.extend(leaf.iter().map(|&i| shape_index[i as usize]));
+            order.extend(leaf.iter().map(|&i| index[i as usize]));
             leaf_code(first, leaf.len())
         });
-        let accel = Accel { triangles, packets, packet_first, shapes, analytic, triangle_count, build_seconds: start.elapsed().as_secs_f64() };
-        (accel, order)
+        let build_seconds = start.elapsed().as_secs_f64();
+        (Accel { triangles, quads, shapes, analytic, quads_from, analytic_from, build_seconds }, order)
     }
 
     /// The nearest intersection along o + t·d with t in (0, tmax).
     #[inline]
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
         let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
-        let mut best = None;
-        let mut t_best = tmax;
-        self.shapes.traverse(&r, &mut t_best, |code, t_best| {
+        let mut t = tmax;
+        let (mut slot, mut uv) = (None, Vec2::ZERO);
+        if let Some((packet, lane, st)) = self.quads.intersect(&r, &ray, &mut t) {
+            (slot, uv) = (Some(Slot::Quad { packet, lane }), st);
+        }
+        self.shapes.traverse(&r, &mut t, |code, t| {
             let (first, size) = leaf_range(code);
             for (k, p) in self.analytic[first..first + size].iter().enumerate() {
-                let t = p.intersect(&ray, 0.0, *t_best);
-                if t < *t_best {
-                    *t_best = t;
-                    let index = (first + k) as u32;
-                    best = Some(Intersection { primitive: self.triangle_count + index, t, slot: Slot::Analytic(index) });
+                let tp = p.intersect(&ray, 0.0, *t);
+                if tp < *t {
+                    *t = tp;
+                    slot = Some(Slot::Analytic((first + k) as u32));
                 }
             }
             false
         });
-        self.triangles.traverse(&r, &mut t_best, |code, t_best| {
-            let (packet, size) = leaf_range(code);
-            if let Some((lane, t)) = self.packets[packet].intersect(&ray, size, *t_best) {
-                *t_best = t;
-                let primitive = self.packet_first[packet] + lane as u32;
-                best = Some(Intersection { primitive, t, slot: Slot::Lane { packet: packet as u32, lane: lane as u8 } });
-            }
-            false
-        });
-        best
+        if let Some((packet, lane, b)) = self.triangles.intersect(&r, &ray, &mut t) {
+            (slot, uv) = (Some(Slot::Triangle { packet, lane }), b);
+        }
+        let primitive = match slot? {
+            Slot::Triangle { packet, lane } => self.triangles.first[packet as usize] + lane as u32,
+            Slot::Quad { packet, lane } => self.quads.first[packet as usize] + lane as u32,
+            Slot::Analytic(i) => self.analytic_from + i,
+        };
+        Some(Intersection { primitive, t, slot: slot?, uv })
     }
 
     /// Whether anything lies along o + t·d for t in (0, tmax); stops at the first hit.
     #[inline]
     pub fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
         let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
+        if self.quads.occluded(&r, &ray, tmax) {
+            return true;
+        }
         let mut hit = false;
-        let mut t = tmax;
-        self.shapes.traverse(&r, &mut t, |code, t| {
+        self.shapes.traverse(&r, &mut { tmax }, |code, t| {
             let (first, size) = leaf_range(code);
             hit = self.analytic[first..first + size].iter().any(|p| p.intersect(&ray, 0.0, *t) < *t);
             hit
         });
-        if !hit {
-            self.triangles.traverse(&r, &mut t, |code, t| {
-                let (packet, size) = leaf_range(code);
-                hit = self.packets[packet].intersect(&ray, size, *t).is_some();
-                hit
-            });
-        }
-        hit
+        hit || self.triangles.occluded(&r, &ray, tmax)
     }
 
-    /// The primitive an intersection found.
-    pub fn primitive_at(&self, isect: &Intersection) -> Primitive {
+    /// Where the ray o + t·d of `isect` landed: for packed primitives from the surface
+    /// coordinates their test found, as `Primitive::hit` would recompute them.
+    pub fn hit(&self, isect: &Intersection, o: Vec3, d: Vec3) -> Hit {
         match isect.slot {
-            Slot::Lane { packet, lane } => Primitive::Triangle(self.packets[packet as usize].triangle(lane as usize)),
-            Slot::Analytic(i) => self.analytic[i as usize],
+            Slot::Triangle { packet, lane } => self.triangles.packets[packet as usize].hit(lane as usize, isect.uv),
+            Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(lane as usize, isect.uv),
+            Slot::Analytic(i) => self.analytic[i as usize].hit(o, d, isect.t),
         }
     }
 
     /// Primitive number `id`.
     pub fn primitive(&self, id: u32) -> Primitive {
-        if id >= self.triangle_count {
-            return self.analytic[(id - self.triangle_count) as usize];
+        if id >= self.analytic_from {
+            self.analytic[(id - self.analytic_from) as usize]
+        } else if id >= self.quads_from {
+            self.quads.primitive(id)
+        } else {
+            self.triangles.primitive(id)
         }
-        let packet = self.packet_first.partition_point(|&first| first <= id) - 1;
-        Primitive::Triangle(self.packets[packet].triangle((id - self.packet_first[packet]) as usize))
     }
 
     /// Every primitive, by number.
     pub fn primitives(&self) -> impl Iterator<Item = Primitive> + '_ {
-        let lanes = self.packet_first.iter().enumerate().flat_map(move |(p, &first)| {
-            let end = self.packet_first.get(p + 1).copied().unwrap_or(self.triangle_count);
-            (0..(end - first) as usize).map(move |lane| Primitive::Triangle(self.packets[p].triangle(lane)))
-        });
-        lanes.chain(self.analytic.iter().copied())
+        self.triangles.primitives(self.quads_from).chain(self.quads.primitives(self.analytic_from)).chain(self.analytic.iter().copied())
     }
 
     pub fn len(&self) -> usize {
-        self.triangle_count as usize + self.analytic.len()
+        self.analytic_from as usize + self.analytic.len()
     }
 
     pub fn is_empty(&self) -> bool {
@@ -444,11 +562,7 @@ impl Accel {
 
     /// Bytes held by the BVH nodes and the primitives.
     pub fn memory_bytes(&self) -> usize {
-        self.triangles.memory_bytes()
-            + self.shapes.memory_bytes()
-            + std::mem::size_of_val(self.packets.as_slice())
-            + std::mem::size_of_val(self.packet_first.as_slice())
-            + std::mem::size_of_val(self.analytic.as_slice())
+        self.triangles.memory_bytes() + self.quads.memory_bytes() + self.shapes.memory_bytes() + std::mem::size_of_val(self.analytic.as_slice())
     }
 }
 
@@ -528,8 +642,9 @@ mod tests {
                 let got = accel.intersect(o, d, tmax);
                 assert_eq!(got.map(|h| (order[h.primitive as usize] as usize, h.t)), expected, "{o} {d} {tmax}");
                 if let Some(h) = got {
-                    assert_eq!(accel.primitive_at(&h), prims[order[h.primitive as usize] as usize]);
-                    assert_eq!(accel.primitive(h.primitive), accel.primitive_at(&h));
+                    let p = prims[order[h.primitive as usize] as usize];
+                    assert_eq!(accel.primitive(h.primitive), p);
+                    assert_eq!(accel.hit(&h, o, d), p.hit(o, d, h.t), "the packet's uv is the scalar test's");
                     hits += 1;
                 }
                 let shadow = accel.occluded(o, d, tmax);
@@ -552,7 +667,7 @@ mod tests {
             })
             .collect();
         let (accel, order) = Accel::build(&prims);
-        assert!(accel.triangles.stack_needed > STACK, "stack needed: {}", accel.triangles.stack_needed);
+        assert!(accel.triangles.bvh.stack_needed > STACK, "stack needed: {}", accel.triangles.bvh.stack_needed);
         let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
         let mut hits = 0;
         for _ in 0..2000 {

@@ -159,7 +159,7 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
         .enumerate()
         .filter_map(|(i, r)| {
             let isect = scene.accel.intersect(r.o, r.d, r.tmax)?;
-            Some((i, scene.accel.primitive_at(&isect).hit(r.o, r.d, isect.t), r.d))
+            Some((i, scene.accel.hit(&isect, r.o, r.d), r.d))
         })
         .collect();
     let mut bounce = Vec::with_capacity(hits.len());

@@ -83,12 +83,7 @@ impl Primitive {
     /// error scales with the point's magnitude, not with the ray's length.
     pub fn hit(&self, o: Vec3, d: Vec3, t: f32) -> Hit {
         match *self {
-            Primitive::Triangle(v) => {
-                let b = intersect_triangle(v, &Ray::new(o, d)).map_or(Vec2::ZERO, |(_, b)| b);
-                let p = v[0] * (1.0 - b.x - b.y) + v[1] * b.x + v[2] * b.y;
-                let magnitude = v[0].abs().max(v[1].abs()).max(v[2].abs()).max_element();
-                Hit { p, ng: (v[1] - v[0]).cross(v[2] - v[0]).normalize(), uv: b, offset: OFFSET_SCALE * magnitude }
-            }
+            Primitive::Triangle(v) => triangle_hit(v, intersect_triangle(v, &Ray::new(o, d)).map_or(Vec2::ZERO, |(_, b)| b)),
             Primitive::Sphere { center, radius } => {
                 let n = (o + t * d - center).normalize();
                 let phi = n.z.atan2(n.x).rem_euclid(std::f32::consts::TAU);
@@ -103,13 +98,25 @@ impl Primitive {
                 Hit { p: base + h * axis + radius * n, ng: n, uv: Vec2::new(0.0, h), offset: OFFSET_SCALE * magnitude }
             }
             Primitive::Quad { corner, edge1, edge2 } => {
-                let n = edge1.cross(edge2);
-                let st = quad_coordinates(edge1, edge2, n, o + t * d - corner);
-                let magnitude = corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element();
-                Hit { p: corner + st.x * edge1 + st.y * edge2, ng: n.normalize(), uv: st, offset: OFFSET_SCALE * magnitude }
+                quad_hit([corner, edge1, edge2], quad_coordinates(edge1, edge2, edge1.cross(edge2), o + t * d - corner))
             }
         }
     }
+}
+
+/// The hit on triangle `v` at barycentrics `b` = (b1, b2).
+#[inline]
+pub fn triangle_hit(v: [Vec3; 3], b: Vec2) -> Hit {
+    let p = v[0] * (1.0 - b.x - b.y) + v[1] * b.x + v[2] * b.y;
+    let magnitude = v[0].abs().max(v[1].abs()).max(v[2].abs()).max_element();
+    Hit { p, ng: (v[1] - v[0]).cross(v[2] - v[0]).normalize(), uv: b, offset: OFFSET_SCALE * magnitude }
+}
+
+/// The hit on the quad (corner, edge1, edge2) at (s, t).
+#[inline]
+pub fn quad_hit([corner, edge1, edge2]: [Vec3; 3], st: Vec2) -> Hit {
+    let magnitude = corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element();
+    Hit { p: corner + st.x * edge1 + st.y * edge2, ng: edge1.cross(edge2).normalize(), uv: st, offset: OFFSET_SCALE * magnitude }
 }
 
 /// A ray with what the watertight triangle test needs of it computed once, not once per
@@ -205,9 +212,10 @@ impl Triangle4 {
         std::array::from_fn(|k| Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane]))
     }
 
-    /// The nearest of the first `count` triangles hit in (0, tmax): its lane and t.
+    /// The nearest of the first `count` triangles hit in (0, tmax): its lane, t and
+    /// barycentrics (b1, b2).
     #[inline]
-    pub fn intersect(&self, ray: &Ray, count: usize, tmax: f32) -> Option<(usize, f32)> {
+    pub fn intersect(&self, ray: &Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
         let [kx, ky, kz] = ray.axes.map(usize::from);
         let (o, s) = (ray.o.to_array(), ray.shear);
         let rel = |p: &[Vec4; 3]| {
@@ -223,8 +231,8 @@ impl Triangle4 {
         if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask() & lanes != 0 {
             // An edge through the ray exactly: the scalar test redoes it in f64.
             return (0..count)
-                .filter_map(|i| intersect_triangle(self.triangle(i), ray).map(|(t, _)| (i, t)))
-                .filter(|&(_, t)| t < tmax)
+                .filter_map(|i| intersect_triangle(self.triangle(i), ray).map(|(t, b)| (i, t, b)))
+                .filter(|&(_, t, _)| t < tmax)
                 .min_by(|x, y| x.1.total_cmp(&y.1));
         }
         let negative = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
@@ -233,17 +241,95 @@ impl Triangle4 {
         let t = (e0 * a.2 + e1 * b.2 + e2 * c.2) / det;
         // t > 0 and t < tmax also reject det = 0 (t = ±inf or NaN) and non-finite t.
         let hit = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(tmax.min(f32::MAX)));
-        let mut mask = hit.bitmask() & lanes;
-        let mut best: Option<(usize, f32)> = None;
-        while mask != 0 {
-            let i = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            if best.is_none_or(|(_, tb)| t[i] < tb) {
-                best = Some((i, t[i]));
-            }
-        }
-        best
+        let i = nearest_lane(hit.bitmask() & lanes, t)?;
+        Some((i, t[i], Vec2::new(e1[i] / det[i], e2[i] / det[i])))
     }
+}
+
+/// Up to four parallelograms in SIMD lanes, tested as `intersect_quad` tests one, operation
+/// for operation (so bit-identical), with the normal and its scaled inverse stored rather than
+/// recomputed per ray. Unused lanes repeat the last quad.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+pub struct Quad4 {
+    corner: [Vec4; 3],
+    e1: [Vec4; 3],
+    e2: [Vec4; 3],
+    /// e1 × e2, and (e1 × e2) / |e1 × e2|².
+    n: [Vec4; 3],
+    w: [Vec4; 3],
+}
+
+type V4 = [Vec4; 3];
+
+#[inline(always)]
+fn dot4(a: &V4, b: &V4) -> Vec4 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// As glam's `Vec3::cross`, lane-wise.
+#[inline(always)]
+fn cross4(a: &V4, b: &V4) -> V4 {
+    [a[1] * b[2] - b[1] * a[2], a[2] * b[0] - b[2] * a[0], a[0] * b[1] - b[0] * a[1]]
+}
+
+impl Quad4 {
+    /// Packs 1 to 4 quads, given as (corner, edge1, edge2).
+    pub fn new(quads: &[[Vec3; 3]]) -> Self {
+        let lane = |i: usize| quads[i.min(quads.len() - 1)];
+        let pack = |f: &dyn Fn([Vec3; 3]) -> Vec3| -> V4 { std::array::from_fn(|axis| Vec4::from_array(std::array::from_fn(|i| f(lane(i))[axis]))) };
+        Self {
+            corner: pack(&|q| q[0]),
+            e1: pack(&|q| q[1]),
+            e2: pack(&|q| q[2]),
+            n: pack(&|q| q[1].cross(q[2])),
+            w: pack(&|q| {
+                let n = q[1].cross(q[2]);
+                n / n.length_squared()
+            }),
+        }
+    }
+
+    /// Lane `lane` as (corner, edge1, edge2).
+    pub fn quad(&self, lane: usize) -> [Vec3; 3] {
+        [&self.corner, &self.e1, &self.e2].map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]))
+    }
+
+    /// The nearest of the first `count` quads hit in (0, tmax): its lane, t and (s, t).
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        let o: V4 = ray.o.to_array().map(Vec4::splat);
+        let d: V4 = ray.d.to_array().map(Vec4::splat);
+        let denom = dot4(&self.n, &d);
+        let to_corner: V4 = std::array::from_fn(|i| self.corner[i] - o[i]);
+        let t = dot4(&self.n, &to_corner) / denom;
+        // denom = 0 gives t = ±∞ or NaN, rejected here as `intersect_quad` rejects it first.
+        let ahead = t.cmpgt(Vec4::ZERO) & t.cmplt(Vec4::splat(tmax));
+        let mask = ahead.bitmask() & ((1u32 << count) - 1);
+        if mask == 0 {
+            return None;
+        }
+        let q: V4 = std::array::from_fn(|i| o[i] + t * d[i] - self.corner[i]);
+        let s = dot4(&self.w, &cross4(&q, &self.e2));
+        let u = dot4(&self.w, &cross4(&self.e1, &q));
+        let inside = |x: Vec4| x.cmpge(Vec4::ZERO) & x.cmple(Vec4::ONE);
+        let i = nearest_lane(mask & (inside(s) & inside(u)).bitmask(), t)?;
+        Some((i, t[i], Vec2::new(s[i], u[i])))
+    }
+}
+
+/// The lane in `mask` with the smallest t; the first of equals.
+#[inline(always)]
+fn nearest_lane(mut mask: u32, t: Vec4) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    while mask != 0 {
+        let i = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        if best.is_none_or(|b| t[i] < t[b]) {
+            best = Some(i);
+        }
+    }
+    best
 }
 
 /// The roots t_near <= t_far of |q + t·d|² = r², or None. The discriminant is written as

@@ -61,7 +61,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
             }
             break;
         };
-        let hit = scene.accel.primitive_at(&isect).hit(o, d, isect.t);
+        let hit = scene.accel.hit(&isect, o, d);
         // Emit.
         let le = lights.emitted(isect.primitive, hit.ng, d);
         if le != Vec3::ZERO {

@@ -108,7 +108,7 @@ translate = [10.0, 0.0, 0.0]
     let s = Scene::parse(text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
     let shade_at = |o: glam::Vec3, d: glam::Vec3| {
         let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
-        let hit = s.accel.primitive_at(&isect).hit(o, d, isect.t);
+        let hit = s.accel.hit(&isect, o, d);
         s.shade(isect.primitive, hit, d).frame
     };
     use glam::Vec3;
@@ -128,6 +128,6 @@ translate = [10.0, 0.0, 0.0]
     // The same sphere with an isotropic lobe gets a frame without consulting the tangent.
     let iso = Scene::parse(&text.replace("nv = 100.0", "nv = 10.0"), &dir.join("t.toml"), &[]).unwrap();
     let isect = iso.accel.intersect(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, f32::INFINITY).unwrap();
-    let hit = iso.accel.primitive_at(&isect).hit(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, isect.t);
+    let hit = iso.accel.hit(&isect, Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
     assert_eq!(iso.shade(isect.primitive, hit, -Vec3::Z).frame, lobe::shading::Frame::from_normal(hit.ng));
 }
