@@ -22,7 +22,7 @@ use std::time::Instant;
 /// Primitives per leaf: one SIMD packet of triangles.
 const LEAF_SIZE: usize = 4;
 /// A child reference with this bit set is a leaf; bits 28–29 hold its size − 1 and the low 28
-/// its first packet (triangles) or first shape (analytic shapes).
+/// where it starts: packets (triangles, quads) or shapes (spheres, cylinders).
 const LEAF: u32 = 1 << 31;
 const EMPTY: u32 = u32::MAX;
 /// Traversal keeps this many deferred children on its stack without allocating; a BVH deep
@@ -162,11 +162,16 @@ impl Bvh4 {
                 p.child[slot] = index as u32;
             }
             depth_max = depth_max.max(depth);
-            // Open the largest-area subtree too big for a leaf while the children still fit in
-            // four slots.
+            // Open subtrees too big for a leaf, largest area first, while the children still
+            // fit in four slots (skipping those whose opening would not).
             let (mut big, mut small): (Vec<usize>, Vec<usize>) = children(i).into_iter().partition(|&k| count[k] as usize > LEAF_SIZE);
             let mut leaves = pack(&small);
-            while let Some(at) = (0..big.len()).max_by(|&a, &b| nodes2[big[a]].aabb().half_area().total_cmp(&nodes2[big[b]].aabb().half_area())) {
+            let mut tried = Vec::new();
+            loop {
+                let candidate = (0..big.len())
+                    .filter(|&a| !tried.contains(&big[a]))
+                    .max_by(|&a, &b| nodes2[big[a]].aabb().half_area().total_cmp(&nodes2[big[b]].aabb().half_area()));
+                let Some(at) = candidate else { break };
                 let mut big2 = big.clone();
                 let k = big2.swap_remove(at);
                 let mut small2 = small.clone();
@@ -175,7 +180,8 @@ impl Bvh4 {
                 }
                 let leaves2 = pack(&small2);
                 if big2.len() + leaves2.len() > 4 {
-                    break;
+                    tried.push(k);
+                    continue;
                 }
                 (big, small, leaves) = (big2, small2, leaves2);
             }
@@ -296,8 +302,9 @@ trait Packet: Sized {
     fn data(p: &Primitive) -> Option<[Vec3; 3]>;
     fn pack(lanes: &[[Vec3; 3]]) -> Self;
     fn unpack(&self, lane: usize) -> Primitive;
-    /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`).
-    fn intersect(&self, ray: &geometry::Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)>;
+    /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`). Unused lanes
+    /// repeat the last primitive, so they are never nearer than it and need no mask.
+    fn intersect(&self, ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)>;
     /// The hit on lane `lane` at surface coordinates `uv`.
     fn hit(&self, lane: usize, uv: Vec2) -> Hit;
 }
@@ -313,8 +320,8 @@ impl Packet for Triangle4 {
         Primitive::Triangle(self.triangle(lane))
     }
     #[inline(always)]
-    fn intersect(&self, ray: &geometry::Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
-        Triangle4::intersect(self, ray, count, tmax)
+    fn intersect(&self, ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        Triangle4::intersect(self, ray, tmax)
     }
     fn hit(&self, lane: usize, uv: Vec2) -> Hit {
         geometry::triangle_hit(self.triangle(lane), uv)
@@ -333,8 +340,8 @@ impl Packet for Quad4 {
         Primitive::Quad { corner, edge1, edge2 }
     }
     #[inline(always)]
-    fn intersect(&self, ray: &geometry::Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
-        Quad4::intersect(self, ray, count, tmax)
+    fn intersect(&self, ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        Quad4::intersect(self, ray, tmax)
     }
     fn hit(&self, lane: usize, uv: Vec2) -> Hit {
         geometry::quad_hit(self.quad(lane), uv)
@@ -345,26 +352,40 @@ impl Packet for Quad4 {
 struct Packed<P> {
     bvh: Bvh4,
     packets: Vec<P>,
-    /// Each packet's first primitive number; its lanes follow on.
-    first: Vec<u32>,
+    /// Per packet: its first primitive number (its lanes follow on) and the group its
+    /// primitives share.
+    info: Vec<PacketInfo>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct PacketInfo {
+    first: u32,
+    group: u32,
 }
 
 impl<P: Packet> Packed<P> {
     /// Packs the primitives of this kind among `primitives`, numbering them from
-    /// `order.len()` on and appending their input indices to `order`.
-    fn build(primitives: &[Primitive], order: &mut Vec<u32>) -> Self {
-        let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) =
-            primitives.iter().enumerate().filter_map(|(i, p)| Some((i as u32, P::data(p)?))).unzip();
+    /// `order.len()` on and appending their input indices to `order`. A packet holds one
+    /// group's primitives only, so a leaf whose primitives span groups takes a packet each.
+    fn build(primitives: &[Primitive], groups: &[u32], order: &mut Vec<u32>) -> Self {
+        let index: Vec<u32> = (0..primitives.len() as u32).filter(|&i| P::data(&primitives[i as usize]).is_some()).collect();
         let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
-        let (mut packets, mut first) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
+        let (mut packets, mut info) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
+        let mut leaf_prims = Vec::with_capacity(LEAF_SIZE);
         let bvh = Bvh4::collapse(&build_bvh2(&kind), |leaf| {
-            let lanes: Vec<[Vec3; 3]> = leaf.iter().map(|&i| data[i as usize]).collect();
-            first.push(order.len() as u32);
-            order.extend(leaf.iter().map(|&i| index[i as usize]));
-            packets.push(P::pack(&lanes));
-            leaf_code(packets.len() - 1, leaf.len())
+            leaf_prims.clear();
+            leaf_prims.extend(leaf.iter().map(|&i| index[i as usize]));
+            leaf_prims.sort_by_key(|&i| groups[i as usize]);
+            let start = packets.len();
+            for run in leaf_prims.chunk_by(|&a, &b| groups[a as usize] == groups[b as usize]) {
+                info.push(PacketInfo { first: order.len() as u32, group: groups[run[0] as usize] });
+                order.extend_from_slice(run);
+                let lanes: Vec<[Vec3; 3]> = run.iter().map(|&i| P::data(&primitives[i as usize]).expect("sorted by kind")).collect();
+                packets.push(P::pack(&lanes));
+            }
+            leaf_code(start, packets.len() - start)
         });
-        Packed { bvh, packets, first }
+        Packed { bvh, packets, info }
     }
 
     /// The nearest hit closer than `t_best`, as (packet, lane, uv), shortening `t_best`.
@@ -372,10 +393,12 @@ impl<P: Packet> Packed<P> {
     fn intersect(&self, r: &BoxRay, ray: &geometry::Ray, t_best: &mut f32) -> Option<(u32, u8, Vec2)> {
         let mut best = None;
         self.bvh.traverse(r, t_best, |code, t_best| {
-            let (packet, size) = leaf_range(code);
-            if let Some((lane, t, uv)) = self.packets[packet].intersect(ray, size, *t_best) {
-                *t_best = t;
-                best = Some((packet as u32, lane as u8, uv));
+            let (first, count) = leaf_range(code);
+            for packet in first..first + count {
+                if let Some((lane, t, uv)) = self.packets[packet].intersect(ray, *t_best) {
+                    *t_best = t;
+                    best = Some((packet as u32, lane as u8, uv));
+                }
             }
             false
         });
@@ -386,8 +409,8 @@ impl<P: Packet> Packed<P> {
     fn occluded(&self, r: &BoxRay, ray: &geometry::Ray, tmax: f32) -> bool {
         let mut hit = false;
         self.bvh.traverse(r, &mut { tmax }, |code, t| {
-            let (packet, size) = leaf_range(code);
-            hit = self.packets[packet].intersect(ray, size, *t).is_some();
+            let (first, count) = leaf_range(code);
+            hit = self.packets[first..first + count].iter().any(|p| p.intersect(ray, *t).is_some());
             hit
         });
         hit
@@ -395,20 +418,20 @@ impl<P: Packet> Packed<P> {
 
     /// Primitive number `id`, which this set must hold.
     fn primitive(&self, id: u32) -> Primitive {
-        let packet = self.first.partition_point(|&first| first <= id) - 1;
-        self.packets[packet].unpack((id - self.first[packet]) as usize)
+        let packet = self.info.partition_point(|i| i.first <= id) - 1;
+        self.packets[packet].unpack((id - self.info[packet].first) as usize)
     }
 
     /// Each primitive, by number, up to number `end` (this set's last + 1).
     fn primitives(&self, end: u32) -> impl Iterator<Item = Primitive> + '_ {
-        self.first.iter().enumerate().flat_map(move |(p, &first)| {
-            let next = self.first.get(p + 1).copied().unwrap_or(end);
-            (0..(next - first) as usize).map(move |lane| self.packets[p].unpack(lane))
+        self.info.iter().enumerate().flat_map(move |(p, info)| {
+            let next = self.info.get(p + 1).map_or(end, |i| i.first);
+            (0..(next - info.first) as usize).map(move |lane| self.packets[p].unpack(lane))
         })
     }
 
     fn memory_bytes(&self) -> usize {
-        self.bvh.memory_bytes() + std::mem::size_of_val(self.packets.as_slice()) + std::mem::size_of_val(self.first.as_slice())
+        self.bvh.memory_bytes() + std::mem::size_of_val(self.packets.as_slice()) + std::mem::size_of_val(self.info.as_slice())
     }
 }
 
@@ -418,6 +441,7 @@ pub struct Accel {
     /// Spheres and cylinders, one by one.
     shapes: Bvh4,
     analytic: Vec<Primitive>,
+    analytic_group: Vec<u32>,
     /// Where the numbers of quads and of `analytic` start.
     quads_from: u32,
     analytic_from: u32,
@@ -455,14 +479,15 @@ fn build_bvh2(primitives: &[Primitive]) -> Bvh2 {
 }
 
 impl Accel {
-    /// Builds over `primitives`; returns the structure and, for each primitive number, its
-    /// index in the input.
-    pub fn build(primitives: &[Primitive]) -> (Self, Vec<u32>) {
+    /// Builds over `primitives`, each in group `groups[i]` (the scene's shape: what
+    /// `group` answers for a hit, kept per packet rather than per primitive); returns the
+    /// structure and, for each primitive number, its index in the input.
+    pub fn build(primitives: &[Primitive], groups: &[u32]) -> (Self, Vec<u32>) {
         let start = Instant::now();
         let mut order = Vec::with_capacity(primitives.len());
-        let triangles = Packed::build(primitives, &mut order);
+        let triangles = Packed::build(primitives, groups, &mut order);
         let quads_from = order.len() as u32;
-        let quads = Packed::build(primitives, &mut order);
+        let quads = Packed::build(primitives, groups, &mut order);
         let analytic_from = order.len() as u32;
         let index: Vec<u32> = (0..primitives.len() as u32)
             .filter(|&i| matches!(primitives[i as usize], Primitive::Sphere { .. } | Primitive::Cylinder { .. }))
@@ -475,8 +500,9 @@ impl Accel {
             order.extend(leaf.iter().map(|&i| index[i as usize]));
             leaf_code(first, leaf.len())
         });
+        let analytic_group = order[analytic_from as usize..].iter().map(|&i| groups[i as usize]).collect();
         let build_seconds = start.elapsed().as_secs_f64();
-        (Accel { triangles, quads, shapes, analytic, quads_from, analytic_from, build_seconds }, order)
+        (Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds }, order)
     }
 
     /// The nearest intersection along o + t·d with t in (0, tmax).
@@ -503,8 +529,8 @@ impl Accel {
             (slot, uv) = (Some(Slot::Triangle { packet, lane }), b);
         }
         let primitive = match slot? {
-            Slot::Triangle { packet, lane } => self.triangles.first[packet as usize] + lane as u32,
-            Slot::Quad { packet, lane } => self.quads.first[packet as usize] + lane as u32,
+            Slot::Triangle { packet, lane } => self.triangles.info[packet as usize].first + lane as u32,
+            Slot::Quad { packet, lane } => self.quads.info[packet as usize].first + lane as u32,
             Slot::Analytic(i) => self.analytic_from + i,
         };
         Some(Intersection { primitive, t, slot: slot?, uv })
@@ -536,6 +562,15 @@ impl Accel {
         }
     }
 
+    /// The group of the primitive an intersection found.
+    pub fn group(&self, isect: &Intersection) -> u32 {
+        match isect.slot {
+            Slot::Triangle { packet, .. } => self.triangles.info[packet as usize].group,
+            Slot::Quad { packet, .. } => self.quads.info[packet as usize].group,
+            Slot::Analytic(i) => self.analytic_group[i as usize],
+        }
+    }
+
     /// Primitive number `id`.
     pub fn primitive(&self, id: u32) -> Primitive {
         if id >= self.analytic_from {
@@ -562,7 +597,11 @@ impl Accel {
 
     /// Bytes held by the BVH nodes and the primitives.
     pub fn memory_bytes(&self) -> usize {
-        self.triangles.memory_bytes() + self.quads.memory_bytes() + self.shapes.memory_bytes() + std::mem::size_of_val(self.analytic.as_slice())
+        self.triangles.memory_bytes()
+            + self.quads.memory_bytes()
+            + self.shapes.memory_bytes()
+            + std::mem::size_of_val(self.analytic.as_slice())
+            + std::mem::size_of_val(self.analytic_group.as_slice())
     }
 }
 
@@ -578,7 +617,7 @@ mod tests {
             Primitive::Quad { corner: Vec3::new(-1.0, -1.0, -2.0), edge1: Vec3::X * 0.5, edge2: Vec3::Y * 0.5 },
             Primitive::Triangle([Vec3::new(2.0, 0.0, -3.0), Vec3::new(4.0, 0.0, -3.0), Vec3::new(3.0, 2.0, -3.0)]),
         ];
-        let (accel, order) = Accel::build(&prims);
+        let (accel, order) = Accel::build(&prims, &[0; 4]);
         let hit = accel.intersect(Vec3::ZERO, -Vec3::Z, f32::MAX).unwrap();
         assert_eq!(order[hit.primitive as usize], 0);
         assert!((hit.t - 4.0).abs() < 1e-5);
@@ -589,7 +628,7 @@ mod tests {
         assert!(accel.intersect(Vec3::ZERO, Vec3::Z, f32::MAX).is_none());
         // -0.0 components, along every axis.
         for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
-            let (accel, _) = Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }]);
+            let (accel, _) = Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0]);
             assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
             assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
         }
@@ -627,7 +666,9 @@ mod tests {
         let mut rng = rand_pcg::Pcg32::seed_from_u64(7);
         for triangles in [0, 1, 3, 5, 17, 2000] {
             let prims = random_scene(&mut rng, triangles);
-            let (accel, order) = Accel::build(&prims);
+            // Three groups, interleaved, so that leaves span groups.
+            let groups: Vec<u32> = (0..prims.len() as u32).map(|i| i % 3).collect();
+            let (accel, order) = Accel::build(&prims, &groups);
             assert_eq!(accel.len(), prims.len());
             let mut sorted = order.clone();
             sorted.sort_unstable();
@@ -644,6 +685,7 @@ mod tests {
                 if let Some(h) = got {
                     let p = prims[order[h.primitive as usize] as usize];
                     assert_eq!(accel.primitive(h.primitive), p);
+                    assert_eq!(accel.group(&h), groups[order[h.primitive as usize] as usize]);
                     assert_eq!(accel.hit(&h, o, d), p.hit(o, d, h.t), "the packet's uv is the scalar test's");
                     hits += 1;
                 }
@@ -666,7 +708,7 @@ mod tests {
                 Primitive::Triangle([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)])
             })
             .collect();
-        let (accel, order) = Accel::build(&prims);
+        let (accel, order) = Accel::build(&prims, &vec![0; prims.len()]);
         assert!(accel.triangles.bvh.stack_needed > STACK, "stack needed: {}", accel.triangles.bvh.stack_needed);
         let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
         let mut hits = 0;

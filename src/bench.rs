@@ -213,7 +213,7 @@ pub fn build_seconds(primitives: &[Primitive], threads: usize, repeats: u32) -> 
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let mut best = f64::INFINITY;
     for _ in 0..repeats {
-        let (accel, _) = pool.install(|| Accel::build(primitives));
+        let (accel, _) = pool.install(|| Accel::build(primitives, &vec![0; primitives.len()]));
         best = best.min(accel.build_seconds);
     }
     Ok(best)

@@ -212,10 +212,10 @@ impl Triangle4 {
         std::array::from_fn(|k| Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane]))
     }
 
-    /// The nearest of the first `count` triangles hit in (0, tmax): its lane, t and
-    /// barycentrics (b1, b2).
+    /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
+    /// first of equals, so a repeated triangle never shadows its original.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
         let [kx, ky, kz] = ray.axes.map(usize::from);
         let (o, s) = (ray.o.to_array(), ray.shear);
         let rel = |p: &[Vec4; 3]| {
@@ -226,11 +226,10 @@ impl Triangle4 {
         let e0 = b.0 * c.1 - b.1 * c.0;
         let e1 = c.0 * a.1 - c.1 * a.0;
         let e2 = a.0 * b.1 - a.1 * b.0;
-        let lanes = (1u32 << count) - 1;
         let zero = Vec4::ZERO;
-        if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask() & lanes != 0 {
+        if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).any() {
             // An edge through the ray exactly: the scalar test redoes it in f64.
-            return (0..count)
+            return (0..4)
                 .filter_map(|i| intersect_triangle(self.triangle(i), ray).map(|(t, b)| (i, t, b)))
                 .filter(|&(_, t, _)| t < tmax)
                 .min_by(|x, y| x.1.total_cmp(&y.1));
@@ -241,7 +240,7 @@ impl Triangle4 {
         let t = (e0 * a.2 + e1 * b.2 + e2 * c.2) / det;
         // t > 0 and t < tmax also reject det = 0 (t = ±inf or NaN) and non-finite t.
         let hit = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(tmax.min(f32::MAX)));
-        let i = nearest_lane(hit.bitmask() & lanes, t)?;
+        let i = nearest_lane(hit.bitmask(), t)?;
         Some((i, t[i], Vec2::new(e1[i] / det[i], e2[i] / det[i])))
     }
 }
@@ -295,9 +294,9 @@ impl Quad4 {
         [&self.corner, &self.e1, &self.e2].map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]))
     }
 
-    /// The nearest of the first `count` quads hit in (0, tmax): its lane, t and (s, t).
+    /// The nearest quad hit in (0, tmax): its lane, t and (s, t); the first of equals.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, count: usize, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
         let o: V4 = ray.o.to_array().map(Vec4::splat);
         let d: V4 = ray.d.to_array().map(Vec4::splat);
         let denom = dot4(&self.n, &d);
@@ -305,7 +304,7 @@ impl Quad4 {
         let t = dot4(&self.n, &to_corner) / denom;
         // denom = 0 gives t = ±∞ or NaN, rejected here as `intersect_quad` rejects it first.
         let ahead = t.cmpgt(Vec4::ZERO) & t.cmplt(Vec4::splat(tmax));
-        let mask = ahead.bitmask() & ((1u32 << count) - 1);
+        let mask = ahead.bitmask();
         if mask == 0 {
             return None;
         }

@@ -71,7 +71,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
         if depth == settings.max_bounces {
             break;
         }
-        let sp = scene.shade(isect.primitive, hit, d);
+        let sp = scene.shade(&isect, hit, d);
         if depth == 0 {
             (out.albedo, out.normal, out.depth) = (reflectance(&sp.material), sp.frame.n, isect.t);
         }

@@ -8,6 +8,7 @@
 //! only arrives, and paths only continue, on the geometric normal's side (wi·ng > 0): no
 //! light leaks through a surface whatever its shading normals say.
 
+use crate::accel::Intersection;
 use crate::brdf::Material;
 use crate::geometry::Hit;
 use crate::scene::{Scene, TangentRule};
@@ -66,9 +67,10 @@ fn needs_tangent(m: &Material) -> bool {
 }
 
 impl Scene {
-    /// Shades the hit of primitive `prim` (BVH order) by a ray travelling along `d`.
-    pub fn shade(&self, prim: u32, hit: Hit, d: Vec3) -> ShadingPoint {
-        let shape = &self.shapes[self.primitive_shape[prim as usize] as usize];
+    /// Shades the hit `isect` (at `hit`) of a ray travelling along `d`.
+    pub fn shade(&self, isect: &Intersection, hit: Hit, d: Vec3) -> ShadingPoint {
+        let prim = isect.primitive;
+        let shape = &self.shapes[self.accel.group(isect) as usize];
         let material = self.materials[shape.material as usize];
         let mesh = shape.mesh.map(|m| &self.meshes[m as usize]);
         let triangle = mesh.filter(|m| !m.triangles.is_empty()).map(|m| m.triangles[self.primitive_local[prim as usize] as usize]);

@@ -99,10 +99,9 @@ pub struct Scene {
     pub shapes: Vec<Shape>,
     pub meshes: Vec<Mesh>,
     pub accel: Accel,
-    /// Per primitive in BVH order: its shape, and its triangle index within the shape's mesh —
-    /// the latter only when some mesh keeps per-vertex data (empty otherwise: a flat-shaded
-    /// scene needs no index to find a vertex).
-    pub primitive_shape: Vec<u32>,
+    /// Per primitive number: its triangle index within its shape's mesh, only when some mesh
+    /// keeps per-vertex data (empty otherwise: a flat-shaded scene needs no index to find a
+    /// vertex). A primitive's shape is the accelerator's group of its hit.
     pub primitive_local: Vec<u32>,
     pub lights: Lights,
     pub triangles: usize,
@@ -143,7 +142,7 @@ impl Builder {
     }
 
     fn finish(self, camera: Camera, settings: Settings, environment: Option<Environment>) -> Scene {
-        let (accel, order) = Accel::build(&self.primitives);
+        let (accel, order) = Accel::build(&self.primitives, &self.primitive_shape);
         let mut position = vec![0u32; order.len()];
         for (bvh_index, &original) in order.iter().enumerate() {
             position[original as usize] = bvh_index as u32;
@@ -160,7 +159,6 @@ impl Builder {
             materials: self.materials,
             shapes: self.shapes,
             meshes: self.meshes,
-            primitive_shape: order.iter().map(|&i| self.primitive_shape[i as usize]).collect(),
             primitive_local: if vertex_data {
                 order.iter().map(|&i| self.primitive_local[i as usize]).collect()
             } else {
@@ -300,7 +298,7 @@ impl Scene {
     /// Bytes held by geometry, BVH and shading data.
     pub fn memory_bytes(&self) -> usize {
         self.accel.memory_bytes()
-            + 4 * (self.primitive_shape.len() + self.primitive_local.len())
+            + 4 * self.primitive_local.len()
             + self.meshes.iter().map(|m| 12 * m.triangles.len() + 12 * (m.normals.len() + m.tangents.len())).sum::<usize>()
     }
 }

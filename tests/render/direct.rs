@@ -52,9 +52,9 @@ fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
         return None;
     }
     let p = o + (-b - disc.sqrt()) * d;
-    let prim = s.accel.primitives().position(|p| matches!(p, Primitive::Sphere { .. })).unwrap() as u32;
-    let hit = s.accel.primitive(prim).hit(o, d, (-b - disc.sqrt()) as f32);
-    let sp = s.shade(prim, hit, d);
+    let isect = s.accel.intersect(o, d, f32::INFINITY).expect("the ray meets the sphere");
+    assert!(matches!(s.accel.primitive(isect.primitive), Primitive::Sphere { .. }));
+    let sp = s.shade(&isect, s.accel.hit(&isect, o, d), d);
     let wo = sp.frame.to_local(-d);
     let Primitive::Quad { corner, edge1, edge2 } = s.accel.primitives().find(|p| matches!(p, Primitive::Quad { .. })).unwrap() else { unreachable!() };
     let n_light = edge1.cross(edge2);

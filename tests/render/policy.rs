@@ -109,7 +109,7 @@ translate = [10.0, 0.0, 0.0]
     let shade_at = |o: glam::Vec3, d: glam::Vec3| {
         let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
         let hit = s.accel.hit(&isect, o, d);
-        s.shade(isect.primitive, hit, d).frame
+        s.shade(&isect, hit, d).frame
     };
     use glam::Vec3;
     let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-4;
@@ -129,5 +129,5 @@ translate = [10.0, 0.0, 0.0]
     let iso = Scene::parse(&text.replace("nv = 100.0", "nv = 10.0"), &dir.join("t.toml"), &[]).unwrap();
     let isect = iso.accel.intersect(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, f32::INFINITY).unwrap();
     let hit = iso.accel.hit(&isect, Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
-    assert_eq!(iso.shade(isect.primitive, hit, -Vec3::Z).frame, lobe::shading::Frame::from_normal(hit.ng));
+    assert_eq!(iso.shade(&isect, hit, -Vec3::Z).frame, lobe::shading::Frame::from_normal(hit.ng));
 }
