@@ -1,14 +1,14 @@
 //! The acceleration structure: three 4-wide BVHs, over the triangles and over the quads
 //! (leaves of up to four, packed into SIMD lanes and tested at once) and over the spheres and
-//! cylinders (leaves of up to four, tested one by one). obvhs builds a binary BVH (PLOC plus reinsertion); it is collapsed here into 4-wide
-//! nodes whose child boxes are tested in one SIMD step, with the children visited nearest
-//! first. obvhs's own CWBVH was the first choice and was measured at 0.26–0.40× Embree's
-//! incoherent ray rate (see docs/performance.md): its 8-bit child boxes cost more to decode on
-//! a CPU than full-precision ones cost to load.
+//! cylinders (leaves of up to four, tested one by one). obvhs builds each as a binary BVH
+//! (PLOC plus reinsertion); it is collapsed here into 4-wide nodes whose child boxes are
+//! tested in one SIMD step, with the children visited nearest first. obvhs's own CWBVH was
+//! the first choice and reached 0.26–0.40× Embree's incoherent ray rate (docs/performance.md):
+//! its 8-bit child boxes cost more to decode on a CPU than full-precision ones cost to load.
 //!
 //! Primitives are numbered in traversal order: triangles first, leaf by leaf and lane by
-//! lane, then quads, then spheres and cylinders; the rest of the scene indexes its per-primitive data by
-//! that number.
+//! lane, then quads, then spheres and cylinders; the rest of the scene indexes its
+//! per-primitive data by that number.
 
 use crate::geometry::{self, Hit, Primitive, Quad4, Triangle4};
 use glam::{Vec2, Vec3, Vec4};
@@ -21,10 +21,11 @@ use std::time::Instant;
 
 /// Primitives per leaf: one SIMD packet of triangles.
 const LEAF_SIZE: usize = 4;
-/// A child reference with this bit set is a leaf; bits 28–29 hold its size − 1 and the low 28
-/// where it starts: packets (triangles, quads) or shapes (spheres, cylinders).
+/// A child reference with this bit set is a leaf; bits 28–29 hold how many packets (triangles,
+/// quads) or shapes (spheres, cylinders) it has, less one, and the low 28 the first.
 const LEAF: u32 = 1 << 31;
 const EMPTY: u32 = u32::MAX;
+/// Sibling leaves merge when their union's area is at most this times the sum of theirs.
 /// Traversal keeps this many deferred children on its stack without allocating; a BVH deep
 /// enough to need more (possible only for pathological inputs) traverses with a heap stack.
 const STACK: usize = 96;
@@ -93,10 +94,11 @@ impl Bvh4 {
     }
 
     /// Collapses a binary BVH with one primitive per leaf: every subtree of at most
-    /// `LEAF_SIZE` primitives becomes a leaf, made by `leaf` from the subtree's primitive
-    /// indices; every other node takes the children of its largest-area children until it has
-    /// four.
-    fn collapse(bvh2: &Bvh2, mut leaf: impl FnMut(&[u32]) -> u32) -> Self {
+    /// `LEAF_SIZE` primitives becomes a leaf (siblings sharing one where they fit and
+    /// `merge_area` allows: see `Packet::MERGE_AREA`),
+    /// made by `leaf` from the primitive indices; every other node takes the children of its
+    /// larger children while they fit in four slots.
+    fn collapse(bvh2: &Bvh2, merge_area: f32, mut leaf: impl FnMut(&[u32]) -> u32) -> Self {
         let nodes2 = &bvh2.nodes;
         if nodes2.is_empty() {
             return Self::empty();
@@ -134,22 +136,27 @@ impl Bvh4 {
         if count[0] as usize <= LEAF_SIZE {
             return Bvh4 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0 };
         }
-        // Small subtrees side by side share a leaf (first fit, largest first): fuller packets
-        // and fewer child slots than one leaf each.
+        // Small subtrees side by side share a leaf (first fit, largest first) when the union's
+        // area is at most `merge_area` times the sum of theirs.
         let pack = |small: &[usize]| {
             let mut sorted = small.to_vec();
             sorted.sort_by_key(|&k| std::cmp::Reverse(count[k]));
-            let mut bins: Vec<(u32, Vec<usize>)> = Vec::new();
+            let mut bins: Vec<(u32, obvhs::aabb::Aabb, Vec<usize>)> = Vec::new();
             for k in sorted {
-                match bins.iter_mut().find(|(n, _)| (n + count[k]) as usize <= LEAF_SIZE) {
-                    Some((n, group)) => {
+                let aabb = *nodes2[k].aabb();
+                let fits = |(n, bin, _): &&mut (u32, obvhs::aabb::Aabb, Vec<usize>)| {
+                    (*n + count[k]) as usize <= LEAF_SIZE && bin.union(&aabb).half_area() <= merge_area * (bin.half_area() + aabb.half_area())
+                };
+                match bins.iter_mut().find(|b| fits(b)) {
+                    Some((n, bin, group)) => {
                         *n += count[k];
+                        *bin = bin.union(&aabb);
                         group.push(k);
                     }
-                    None => bins.push((count[k], vec![k])),
+                    None => bins.push((count[k], aabb, vec![k])),
                 }
             }
-            bins.into_iter().map(|(_, group)| group).collect::<Vec<_>>()
+            bins.into_iter().map(|(_, _, group)| group).collect::<Vec<_>>()
         };
         let mut nodes = Vec::with_capacity(nodes2.len() / 3);
         let mut depth_max = 0;
@@ -298,6 +305,11 @@ fn leaf_code(first: usize, size: usize) -> u32 {
 
 /// A kind of primitive tested four at a time.
 trait Packet: Sized {
+    /// Sibling leaves share a packet when the union of their boxes has at most this times the
+    /// sum of their areas. 1 is the surface area heuristic's own criterion (a ray meets a box
+    /// with odds in proportion to its area, and a packet costs the same for one lane as for
+    /// four); more trades rays for fuller packets.
+    const MERGE_AREA: f32;
     /// Whether this kind packs `p`, and its data if so.
     fn data(p: &Primitive) -> Option<[Vec3; 3]>;
     fn pack(lanes: &[[Vec3; 3]]) -> Self;
@@ -309,7 +321,11 @@ trait Packet: Sized {
     fn hit(&self, lane: usize, uv: Vec2) -> Hit;
 }
 
+/// Mesh triangles merge whatever the areas: neighbours in a mesh are small beside the mesh,
+/// and merging by the heuristic alone measured no faster on the bunny and the 2M mesh while
+/// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
 impl Packet for Triangle4 {
+    const MERGE_AREA: f32 = f32::INFINITY;
     fn data(p: &Primitive) -> Option<[Vec3; 3]> {
         if let Primitive::Triangle(v) = *p { Some(v) } else { None }
     }
@@ -328,7 +344,11 @@ impl Packet for Triangle4 {
     }
 }
 
+/// Quads are walls and floors, as large as the scene: merging opposite walls made a leaf the
+/// size of the Cornell box, which every ray then tested (its rays 1.25–1.3× faster with the
+/// heuristic's criterion).
 impl Packet for Quad4 {
+    const MERGE_AREA: f32 = 1.0;
     fn data(p: &Primitive) -> Option<[Vec3; 3]> {
         if let Primitive::Quad { corner, edge1, edge2 } = *p { Some([corner, edge1, edge2]) } else { None }
     }
@@ -372,7 +392,7 @@ impl<P: Packet> Packed<P> {
         let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let (mut packets, mut info) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
         let mut leaf_prims = Vec::with_capacity(LEAF_SIZE);
-        let bvh = Bvh4::collapse(&build_bvh2(&kind), |leaf| {
+        let bvh = Bvh4::collapse(&build_bvh2(&kind), P::MERGE_AREA, |leaf| {
             leaf_prims.clear();
             leaf_prims.extend(leaf.iter().map(|&i| index[i as usize]));
             leaf_prims.sort_by_key(|&i| groups[i as usize]);
@@ -494,7 +514,7 @@ impl Accel {
             .collect();
         let others: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let mut analytic = Vec::with_capacity(others.len());
-        let shapes = Bvh4::collapse(&build_bvh2(&others), |leaf| {
+        let shapes = Bvh4::collapse(&build_bvh2(&others), 1.0, |leaf| {
             let first = analytic.len();
             analytic.extend(leaf.iter().map(|&i| others[i as usize]));
             order.extend(leaf.iter().map(|&i| index[i as usize]));

@@ -1,7 +1,7 @@
 //! lobe: a Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
 //!
 //! Modules follow the data flow: [`scene`] (files, OBJ/MTL) → [`geometry`] and [`accel`]
-//! (primitives in one BVH) → [`shading`] (frames) → [`integrator`] (paths, using [`brdf`],
+//! (primitives in 4-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using [`brdf`],
 //! [`lights`], [`sampling`]) → [`render`] (tiles, passes) → [`film`] → [`output`] (EXR, PNG).
 //! Beside them: [`quadrature`] and [`albedo`], the deterministic reference every BRDF and
 //! furnace test compares against, [`plot`], a picture of a lobe, and [`bench`],

@@ -1,5 +1,5 @@
 //! Scenes: the file format (`file`), OBJ/MTL meshes (`obj`), and the loaded scene the
-//! integrator reads — camera, settings, materials, primitives in one BVH, lights.
+//! integrator reads — camera, settings, materials, primitives in their BVHs, lights.
 
 pub mod file;
 mod obj;
