@@ -607,12 +607,8 @@ impl Accel {
         self.triangles.primitives(self.quads_from).chain(self.quads.primitives(self.analytic_from)).chain(self.analytic.iter().copied())
     }
 
-    pub fn len(&self) -> usize {
+    pub fn primitive_count(&self) -> usize {
         self.analytic_from as usize + self.analytic.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// Bytes held by the BVH nodes and the primitives.
@@ -689,7 +685,7 @@ mod tests {
             // Three groups, interleaved, so that leaves span groups.
             let groups: Vec<u32> = (0..prims.len() as u32).map(|i| i % 3).collect();
             let (accel, order) = Accel::build(&prims, &groups);
-            assert_eq!(accel.len(), prims.len());
+            assert_eq!(accel.primitive_count(), prims.len());
             let mut sorted = order.clone();
             sorted.sort_unstable();
             assert!(sorted.iter().enumerate().all(|(i, &j)| i as u32 == j), "order is a permutation");
