@@ -611,6 +611,12 @@ impl Accel {
         self.analytic_from as usize + self.analytic.len()
     }
 
+    /// How many 4-wide nodes and how many packets (triangles and quads) the structure holds.
+    pub fn layout(&self) -> (usize, usize) {
+        let nodes = self.triangles.bvh.nodes.len() + self.quads.bvh.nodes.len() + self.shapes.nodes.len();
+        (nodes, self.triangles.packets.len() + self.quads.packets.len())
+    }
+
     /// Bytes held by the BVH nodes and the primitives.
     pub fn memory_bytes(&self) -> usize {
         self.triangles.memory_bytes()

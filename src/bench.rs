@@ -298,6 +298,10 @@ pub struct Report {
     pub build_seconds_1_thread: f64,
     pub build_seconds_all_threads: f64,
     pub memory_bytes: usize,
+    /// 4-wide BVH nodes and primitive packets (four triangles or quads each), behind
+    /// `memory_bytes`.
+    pub bvh_nodes: usize,
+    pub packets: usize,
     /// Memory over triangles, when the scene is mostly triangles.
     pub bytes_per_triangle: Option<f64>,
     pub coherent: RayRate,
@@ -359,6 +363,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         let small = Scene::load(&path, &parse_overrides(&base)?)?;
         let (t1, tn) = (path_trace(&small, 1)?.seconds, path_trace(&small, plan.threads)?.seconds);
         let memory_bytes = scene.memory_bytes();
+        let (bvh_nodes, packets) = scene.accel.layout();
         reports.push(Report {
             scene: name.to_string(),
             file: path,
@@ -372,6 +377,8 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             build_seconds_1_thread: build_1,
             build_seconds_all_threads: build_all,
             memory_bytes,
+            bvh_nodes,
+            packets,
             bytes_per_triangle: (scene.triangles * 2 > scene.accel.primitive_count()).then(|| memory_bytes as f64 / scene.triangles as f64),
             coherent,
             incoherent,

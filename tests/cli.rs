@@ -186,6 +186,8 @@ fn bench_reports_every_figure_and_dumps_rays() {
         assert!(r[key]["hits"].as_u64().unwrap() > 0, "{key}");
     }
     assert_eq!(r["coherent"]["rays"].as_u64(), Some(512 * 512));
+    // 16 quads: at least four packets of four, and 4-wide nodes above them.
+    assert!(r["packets"].as_u64().unwrap() >= 4 && r["bvh_nodes"].as_u64().unwrap() >= 1, "{r}");
     let names: Vec<&str> = r["variants"].as_array().unwrap().iter().map(|v| v["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["lambert", "glossy"]);
     for variant in r["variants"].as_array().unwrap() {
