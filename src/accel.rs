@@ -388,19 +388,22 @@ impl<P: Packet> Packed<P> {
     /// `order.len()` on and appending their input indices to `order`. A packet holds one
     /// group's primitives only, so a leaf whose primitives span groups takes a packet each.
     fn build(primitives: &[Primitive], groups: &[u32], order: &mut Vec<u32>) -> Self {
-        let index: Vec<u32> = (0..primitives.len() as u32).filter(|&i| P::data(&primitives[i as usize]).is_some()).collect();
+        // This kind's primitives: their input index and data, in input order.
+        let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) =
+            primitives.iter().enumerate().filter_map(|(i, p)| Some((i as u32, P::data(p)?))).unzip();
         let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
+        let group = |k: u32| groups[index[k as usize] as usize];
         let (mut packets, mut info) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
         let mut leaf_prims = Vec::with_capacity(LEAF_SIZE);
         let bvh = Bvh4::collapse(&build_bvh2(&kind), P::MERGE_AREA, |leaf| {
             leaf_prims.clear();
-            leaf_prims.extend(leaf.iter().map(|&i| index[i as usize]));
-            leaf_prims.sort_by_key(|&i| groups[i as usize]);
+            leaf_prims.extend_from_slice(leaf);
+            leaf_prims.sort_by_key(|&k| group(k));
             let start = packets.len();
-            for run in leaf_prims.chunk_by(|&a, &b| groups[a as usize] == groups[b as usize]) {
-                info.push(PacketInfo { first: order.len() as u32, group: groups[run[0] as usize] });
-                order.extend_from_slice(run);
-                let lanes: Vec<[Vec3; 3]> = run.iter().map(|&i| P::data(&primitives[i as usize]).expect("sorted by kind")).collect();
+            for run in leaf_prims.chunk_by(|&a, &b| group(a) == group(b)) {
+                info.push(PacketInfo { first: order.len() as u32, group: group(run[0]) });
+                order.extend(run.iter().map(|&k| index[k as usize]));
+                let lanes: Vec<[Vec3; 3]> = run.iter().map(|&k| data[k as usize]).collect();
                 packets.push(P::pack(&lanes));
             }
             leaf_code(start, packets.len() - start)
@@ -548,12 +551,13 @@ impl Accel {
         if let Some((packet, lane, b)) = self.triangles.intersect(&r, &ray, &mut t) {
             (slot, uv) = (Some(Slot::Triangle { packet, lane }), b);
         }
-        let primitive = match slot? {
+        let slot = slot?;
+        let primitive = match slot {
             Slot::Triangle { packet, lane } => self.triangles.info[packet as usize].first + lane as u32,
             Slot::Quad { packet, lane } => self.quads.info[packet as usize].first + lane as u32,
             Slot::Analytic(i) => self.analytic_from + i,
         };
-        Some(Intersection { primitive, t, slot: slot?, uv })
+        Some(Intersection { primitive, t, slot, uv })
     }
 
     /// Whether anything lies along o + t·d for t in (0, tmax); stops at the first hit.

@@ -129,9 +129,8 @@ pub struct Ray {
     pub d: Vec3,
     /// (sx, sy, sz) of the paper, in the permuted axes.
     shear: Vec3,
-    /// Which of the six permutations (kx, ky, kz): an index into `intersect_triangle`'s match.
-    permutation: u8,
-    /// The permutation itself, for `Triangle4`, which indexes its lanes at run time.
+    /// The permutation (kx, ky, kz): `intersect_triangle` dispatches on it to a copy with
+    /// constant indices, `Triangle4` indexes its lanes with it at run time.
     axes: [u8; 3],
 }
 
@@ -145,7 +144,7 @@ impl Ray {
             std::mem::swap(&mut kx, &mut ky);
         }
         let shear = Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-        Ray { o, d, shear, permutation: (2 * kz + negative as usize) as u8, axes: [kx as u8, ky as u8, kz as u8] }
+        Ray { o, d, shear, axes: [kx as u8, ky as u8, kz as u8] }
     }
 }
 
@@ -156,12 +155,12 @@ impl Ray {
 #[inline]
 pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
     // One monomorphised copy per permutation, so every axis index below is a constant.
-    match ray.permutation {
-        0 => woop::<1, 2, 0>(v, ray),
-        1 => woop::<2, 1, 0>(v, ray),
-        2 => woop::<2, 0, 1>(v, ray),
-        3 => woop::<0, 2, 1>(v, ray),
-        4 => woop::<0, 1, 2>(v, ray),
+    match ray.axes {
+        [1, 2, 0] => woop::<1, 2, 0>(v, ray),
+        [2, 1, 0] => woop::<2, 1, 0>(v, ray),
+        [2, 0, 1] => woop::<2, 0, 1>(v, ray),
+        [0, 2, 1] => woop::<0, 2, 1>(v, ray),
+        [0, 1, 2] => woop::<0, 1, 2>(v, ray),
         _ => woop::<1, 0, 2>(v, ray),
     }
 }
