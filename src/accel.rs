@@ -303,22 +303,23 @@ fn leaf_code(first: usize, size: usize) -> u32 {
     LEAF | ((size as u32 - 1) << 28) | first as u32
 }
 
-/// A kind of primitive tested four at a time.
+/// A kind of primitive tested four at a time. `positions` are the shared vertex positions
+/// that triangle packets index (quads keep their own data and ignore them).
 trait Packet: Sized {
     /// Sibling leaves share a packet when the union of their boxes has at most this times the
     /// sum of their areas. 1 is the surface area heuristic's own criterion (a ray meets a box
     /// with odds in proportion to its area, and a packet costs the same for one lane as for
     /// four); more trades rays for fuller packets.
     const MERGE_AREA: f32;
-    /// Whether this kind packs `p`, and its data if so.
-    fn data(p: &Primitive) -> Option<[Vec3; 3]>;
-    fn pack(lanes: &[[Vec3; 3]]) -> Self;
-    fn unpack(&self, lane: usize) -> Primitive;
+    /// What one lane is packed from.
+    type Lane: Copy;
+    fn pack(lanes: &[Self::Lane]) -> Self;
+    fn unpack(&self, positions: &[Vec3], lane: usize) -> Primitive;
     /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`). Unused lanes
     /// repeat the last primitive, so they are never nearer than it and need no mask.
-    fn intersect(&self, ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)>;
+    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)>;
     /// The hit on lane `lane` at surface coordinates `uv`.
-    fn hit(&self, lane: usize, uv: Vec2) -> Hit;
+    fn hit(&self, positions: &[Vec3], lane: usize, uv: Vec2) -> Hit;
 }
 
 /// Mesh triangles merge whatever the areas: neighbours in a mesh are small beside the mesh,
@@ -326,21 +327,20 @@ trait Packet: Sized {
 /// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
 impl Packet for Triangle4 {
     const MERGE_AREA: f32 = f32::INFINITY;
-    fn data(p: &Primitive) -> Option<[Vec3; 3]> {
-        if let Primitive::Triangle(v) = *p { Some(v) } else { None }
-    }
-    fn pack(lanes: &[[Vec3; 3]]) -> Self {
+    /// The triangle's vertex indices.
+    type Lane = [u32; 3];
+    fn pack(lanes: &[[u32; 3]]) -> Self {
         Triangle4::new(lanes)
     }
-    fn unpack(&self, lane: usize) -> Primitive {
-        Primitive::Triangle(self.triangle(lane))
+    fn unpack(&self, positions: &[Vec3], lane: usize) -> Primitive {
+        Primitive::Triangle(self.triangle(positions, lane))
     }
     #[inline(always)]
-    fn intersect(&self, ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
-        Triangle4::intersect(self, ray, tmax)
+    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        Triangle4::intersect(self, positions, ray, tmax)
     }
-    fn hit(&self, lane: usize, uv: Vec2) -> Hit {
-        geometry::triangle_hit(self.triangle(lane), uv)
+    fn hit(&self, positions: &[Vec3], lane: usize, uv: Vec2) -> Hit {
+        geometry::triangle_hit(self.triangle(positions, lane), uv)
     }
 }
 
@@ -349,21 +349,20 @@ impl Packet for Triangle4 {
 /// heuristic's criterion).
 impl Packet for Quad4 {
     const MERGE_AREA: f32 = 1.0;
-    fn data(p: &Primitive) -> Option<[Vec3; 3]> {
-        if let Primitive::Quad { corner, edge1, edge2 } = *p { Some([corner, edge1, edge2]) } else { None }
-    }
+    /// (corner, edge1, edge2).
+    type Lane = [Vec3; 3];
     fn pack(lanes: &[[Vec3; 3]]) -> Self {
         Quad4::new(lanes)
     }
-    fn unpack(&self, lane: usize) -> Primitive {
+    fn unpack(&self, _: &[Vec3], lane: usize) -> Primitive {
         let [corner, edge1, edge2] = self.quad(lane);
         Primitive::Quad { corner, edge1, edge2 }
     }
     #[inline(always)]
-    fn intersect(&self, ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    fn intersect(&self, _: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
         Quad4::intersect(self, ray, tmax)
     }
-    fn hit(&self, lane: usize, uv: Vec2) -> Hit {
+    fn hit(&self, _: &[Vec3], lane: usize, uv: Vec2) -> Hit {
         geometry::quad_hit(self.quad(lane), uv)
     }
 }
@@ -372,6 +371,8 @@ impl Packet for Quad4 {
 struct Packed<P> {
     bvh: Bvh4,
     packets: Vec<P>,
+    /// The vertex positions triangle packets index; empty for quads.
+    positions: Vec<Vec3>,
     /// Per packet: its first primitive number (its lanes follow on) and the group its
     /// primitives share.
     info: Vec<PacketInfo>,
@@ -384,13 +385,11 @@ struct PacketInfo {
 }
 
 impl<P: Packet> Packed<P> {
-    /// Packs the primitives of this kind among `primitives`, numbering them from
-    /// `order.len()` on and appending their input indices to `order`. A packet holds one
-    /// group's primitives only, so a leaf whose primitives span groups takes a packet each.
-    fn build(primitives: &[Primitive], groups: &[u32], order: &mut Vec<u32>) -> Self {
-        // This kind's primitives: their input index and data, in input order.
-        let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) =
-            primitives.iter().enumerate().filter_map(|(i, p)| Some((i as u32, P::data(p)?))).unzip();
+    /// Packs this kind's primitives, `primitives[index[k]]` packed from `data[k]`, numbering
+    /// them from `order.len()` on and appending their input indices to `order`. A packet
+    /// holds one group's primitives only, so a leaf whose primitives span groups takes a
+    /// packet each.
+    fn build(primitives: &[Primitive], groups: &[u32], index: &[u32], data: &[P::Lane], positions: Vec<Vec3>, order: &mut Vec<u32>) -> Self {
         let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let group = |k: u32| groups[index[k as usize] as usize];
         let (mut packets, mut info) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
@@ -403,12 +402,12 @@ impl<P: Packet> Packed<P> {
             for run in leaf_prims.chunk_by(|&a, &b| group(a) == group(b)) {
                 info.push(PacketInfo { first: order.len() as u32, group: group(run[0]) });
                 order.extend(run.iter().map(|&k| index[k as usize]));
-                let lanes: Vec<[Vec3; 3]> = run.iter().map(|&k| data[k as usize]).collect();
+                let lanes: Vec<P::Lane> = run.iter().map(|&k| data[k as usize]).collect();
                 packets.push(P::pack(&lanes));
             }
             leaf_code(start, packets.len() - start)
         });
-        Packed { bvh, packets, info }
+        Packed { bvh, packets, positions, info }
     }
 
     /// The nearest hit closer than `t_best`, as (packet, lane, uv), shortening `t_best`.
@@ -418,7 +417,7 @@ impl<P: Packet> Packed<P> {
         self.bvh.traverse(r, t_best, |code, t_best| {
             let (first, count) = leaf_range(code);
             for packet in first..first + count {
-                if let Some((lane, t, uv)) = self.packets[packet].intersect(ray, *t_best) {
+                if let Some((lane, t, uv)) = self.packets[packet].intersect(&self.positions, ray, *t_best) {
                     *t_best = t;
                     best = Some((packet as u32, lane as u8, uv));
                 }
@@ -433,7 +432,7 @@ impl<P: Packet> Packed<P> {
         let mut hit = false;
         self.bvh.traverse(r, &mut { tmax }, |code, t| {
             let (first, count) = leaf_range(code);
-            hit = self.packets[first..first + count].iter().any(|p| p.intersect(ray, *t).is_some());
+            hit = self.packets[first..first + count].iter().any(|p| p.intersect(&self.positions, ray, *t).is_some());
             hit
         });
         hit
@@ -442,19 +441,43 @@ impl<P: Packet> Packed<P> {
     /// Primitive number `id`, which this set must hold.
     fn primitive(&self, id: u32) -> Primitive {
         let packet = self.info.partition_point(|i| i.first <= id) - 1;
-        self.packets[packet].unpack((id - self.info[packet].first) as usize)
+        self.packets[packet].unpack(&self.positions, (id - self.info[packet].first) as usize)
     }
 
-    /// Each primitive, by number, up to number `end` (this set's last + 1).
-    fn primitives(&self, end: u32) -> impl Iterator<Item = Primitive> + '_ {
+    /// Each primitive's packet and lane, by number, up to number `end` (this set's last + 1).
+    fn lanes(&self, end: u32) -> impl Iterator<Item = (&P, usize)> + '_ {
         self.info.iter().enumerate().flat_map(move |(p, info)| {
             let next = self.info.get(p + 1).map_or(end, |i| i.first);
-            (0..(next - info.first) as usize).map(move |lane| self.packets[p].unpack(lane))
+            (0..(next - info.first) as usize).map(move |lane| (&self.packets[p], lane))
         })
     }
 
+    fn primitives(&self, end: u32) -> impl Iterator<Item = Primitive> + '_ {
+        self.lanes(end).map(|(packet, lane)| packet.unpack(&self.positions, lane))
+    }
+
     fn memory_bytes(&self) -> usize {
-        self.bvh.memory_bytes() + std::mem::size_of_val(self.packets.as_slice()) + std::mem::size_of_val(self.info.as_slice())
+        self.bvh.memory_bytes()
+            + std::mem::size_of_val(self.packets.as_slice())
+            + std::mem::size_of_val(self.positions.as_slice())
+            + std::mem::size_of_val(self.info.as_slice())
+    }
+}
+
+/// The vertices of the triangles handed to `Accel::build`: the k-th triangle among the
+/// primitives has the positions `positions[index[k][0..3]]`, shared with its neighbours.
+#[derive(Clone, Debug, Default)]
+pub struct Vertices {
+    pub positions: Vec<Vec3>,
+    pub index: Vec<[u32; 3]>,
+}
+
+impl Vertices {
+    /// Each triangle among `primitives` with three vertices of its own.
+    pub fn unshared(primitives: &[Primitive]) -> Self {
+        let positions: Vec<Vec3> = primitives.iter().filter_map(|p| if let Primitive::Triangle(v) = p { Some(*v) } else { None }).flatten().collect();
+        let index = (0..positions.len() as u32 / 3).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+        Vertices { positions, index }
     }
 }
 
@@ -503,18 +526,30 @@ fn build_bvh2(primitives: &[Primitive]) -> Bvh2 {
 
 impl Accel {
     /// Builds over `primitives`, each in group `groups[i]` (the scene's shape: what
-    /// `group` answers for a hit, kept per packet rather than per primitive); returns the
-    /// structure and, for each primitive number, its index in the input.
-    pub fn build(primitives: &[Primitive], groups: &[u32]) -> (Self, Vec<u32>) {
+    /// `group` answers for a hit, kept per packet rather than per primitive), the triangles
+    /// among them stored as `vertices` index them; returns the structure and, for each
+    /// primitive number, its index in the input.
+    pub fn build(primitives: &[Primitive], groups: &[u32], vertices: Vertices) -> (Self, Vec<u32>) {
         let start = Instant::now();
         let mut order = Vec::with_capacity(primitives.len());
-        let triangles = Packed::build(primitives, groups, &mut order);
+        let of_kind = |is: fn(&Primitive) -> bool| -> Vec<u32> { (0..primitives.len() as u32).filter(|&i| is(&primitives[i as usize])).collect() };
+        let index = of_kind(|p| matches!(p, Primitive::Triangle(_)));
+        assert_eq!(index.len(), vertices.index.len(), "one vertex triple per triangle");
+        let n = vertices.positions.len();
+        assert!(vertices.index.iter().flatten().all(|&i| (i as usize) < n), "vertex indices within the positions");
+        let triangles = Packed::build(primitives, groups, &index, &vertices.index, vertices.positions, &mut order);
         let quads_from = order.len() as u32;
-        let quads = Packed::build(primitives, groups, &mut order);
-        let analytic_from = order.len() as u32;
-        let index: Vec<u32> = (0..primitives.len() as u32)
-            .filter(|&i| matches!(primitives[i as usize], Primitive::Sphere { .. } | Primitive::Cylinder { .. }))
+        let index = of_kind(|p| matches!(p, Primitive::Quad { .. }));
+        let data: Vec<[Vec3; 3]> = index
+            .iter()
+            .map(|&i| match primitives[i as usize] {
+                Primitive::Quad { corner, edge1, edge2 } => [corner, edge1, edge2],
+                _ => unreachable!("filtered to quads"),
+            })
             .collect();
+        let quads = Packed::build(primitives, groups, &index, &data, Vec::new(), &mut order);
+        let analytic_from = order.len() as u32;
+        let index = of_kind(|p| matches!(p, Primitive::Sphere { .. } | Primitive::Cylinder { .. }));
         let others: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let mut analytic = Vec::with_capacity(others.len());
         let shapes = Bvh4::collapse(&build_bvh2(&others), 1.0, |leaf| {
@@ -580,9 +615,18 @@ impl Accel {
     /// coordinates their test found, as `Primitive::hit` would recompute them.
     pub fn hit(&self, isect: &Intersection, o: Vec3, d: Vec3) -> Hit {
         match isect.slot {
-            Slot::Triangle { packet, lane } => self.triangles.packets[packet as usize].hit(lane as usize, isect.uv),
-            Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(lane as usize, isect.uv),
+            Slot::Triangle { packet, lane } => self.triangles.packets[packet as usize].hit(&self.triangles.positions, lane as usize, isect.uv),
+            Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(&[], lane as usize, isect.uv),
             Slot::Analytic(i) => self.analytic[i as usize].hit(o, d, isect.t),
+        }
+    }
+
+    /// The vertex indices (into `Vertices::positions` as built) of the triangle an
+    /// intersection found; none for other shapes.
+    pub fn vertex_index(&self, isect: &Intersection) -> Option<[u32; 3]> {
+        match isect.slot {
+            Slot::Triangle { packet, lane } => Some(self.triangles.packets[packet as usize].vertex_index(lane as usize)),
+            _ => None,
         }
     }
 
@@ -604,6 +648,12 @@ impl Accel {
         } else {
             self.triangles.primitive(id)
         }
+    }
+
+    /// The triangles' vertices: the shared positions and each triangle's indices, by number.
+    pub fn vertices(&self) -> Vertices {
+        let index = self.triangles.lanes(self.quads_from).map(|(packet, lane)| packet.vertex_index(lane)).collect();
+        Vertices { positions: self.triangles.positions.clone(), index }
     }
 
     /// Every primitive, by number.
@@ -643,7 +693,7 @@ mod tests {
             Primitive::Quad { corner: Vec3::new(-1.0, -1.0, -2.0), edge1: Vec3::X * 0.5, edge2: Vec3::Y * 0.5 },
             Primitive::Triangle([Vec3::new(2.0, 0.0, -3.0), Vec3::new(4.0, 0.0, -3.0), Vec3::new(3.0, 2.0, -3.0)]),
         ];
-        let (accel, order) = Accel::build(&prims, &[0; 4]);
+        let (accel, order) = Accel::build(&prims, &[0; 4], Vertices::unshared(&prims));
         let hit = accel.intersect(Vec3::ZERO, -Vec3::Z, f32::MAX).unwrap();
         assert_eq!(order[hit.primitive as usize], 0);
         assert!((hit.t - 4.0).abs() < 1e-5);
@@ -654,7 +704,7 @@ mod tests {
         assert!(accel.intersect(Vec3::ZERO, Vec3::Z, f32::MAX).is_none());
         // -0.0 components, along every axis.
         for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
-            let (accel, _) = Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0]);
+            let (accel, _) = Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0], Vertices::default());
             assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
             assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
         }
@@ -666,21 +716,33 @@ mod tests {
         prims.iter().enumerate().map(|(i, p)| (i, p.intersect(&ray, 0.0, tmax))).filter(|&(_, t)| t < tmax).min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
-    fn random_scene(rng: &mut rand_pcg::Pcg32, triangles: usize) -> Vec<Primitive> {
+    /// Random triangles in fans of up to four about a shared hub vertex (so that triangles
+    /// share vertices and edges, as in a mesh), a ground quad, spheres and a cylinder.
+    fn random_scene(rng: &mut rand_pcg::Pcg32, triangles: usize) -> (Vec<Primitive>, Vertices) {
         use rand::Rng;
         let mut v = || Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
-        let mut prims: Vec<Primitive> = (0..triangles)
-            .map(|_| {
+        let mut vertices = Vertices::default();
+        let mut prims = Vec::new();
+        for k in 0..triangles {
+            let positions = &mut vertices.positions;
+            if k % 4 == 0 {
                 let c = v() * 4.0;
-                Primitive::Triangle([c + v() * 0.3, c + v() * 0.3, c + v() * 0.3])
-            })
-            .collect();
+                positions.extend([c + v() * 0.3, c + v() * 0.3]);
+                vertices.index.push([positions.len() as u32 - 2, positions.len() as u32 - 1, positions.len() as u32]);
+            } else {
+                let &[hub, _, last] = vertices.index.last().expect("a fan's first triangle");
+                vertices.index.push([hub, last, positions.len() as u32]);
+            }
+            let hub = positions[vertices.index.last().expect("pushed")[0] as usize];
+            positions.push(hub + v() * 0.3);
+            prims.push(Primitive::Triangle(vertices.index[k].map(|i| positions[i as usize])));
+        }
         prims.push(Primitive::Quad { corner: Vec3::new(-5.0, -4.5, -5.0), edge1: Vec3::X * 10.0, edge2: Vec3::Z * 10.0 });
         for _ in 0..6 {
             prims.push(Primitive::Sphere { center: v() * 4.0, radius: 0.5 });
         }
         prims.push(Primitive::Cylinder { base: v(), axis: Vec3::Y, height: 2.0, radius: 0.3 });
-        prims
+        (prims, vertices)
     }
 
     /// Against brute force over every primitive, on random rays through a random scene:
@@ -691,15 +753,18 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_pcg::Pcg32::seed_from_u64(7);
         for triangles in [0, 1, 3, 5, 17, 2000] {
-            let prims = random_scene(&mut rng, triangles);
+            let (prims, vertices) = random_scene(&mut rng, triangles);
             // Three groups, interleaved, so that leaves span groups.
             let groups: Vec<u32> = (0..prims.len() as u32).map(|i| i % 3).collect();
-            let (accel, order) = Accel::build(&prims, &groups);
+            let (accel, order) = Accel::build(&prims, &groups, vertices.clone());
             assert_eq!(accel.primitive_count(), prims.len());
             let mut sorted = order.clone();
             sorted.sort_unstable();
             assert!(sorted.iter().enumerate().all(|(i, &j)| i as u32 == j), "order is a permutation");
             assert!(accel.primitives().zip(&order).all(|(p, &j)| p == prims[j as usize]), "numbering follows `order`");
+            let rebuilt = accel.vertices();
+            assert_eq!((&rebuilt.positions, rebuilt.index.len()), (&vertices.positions, triangles));
+            assert!(rebuilt.index.iter().zip(&order).all(|(v, &j)| *v == vertices.index[j as usize]), "triangles keep their vertices");
             let (mut hits, mut blocked) = (0, 0);
             for _ in 0..4000 {
                 let o = Vec3::new(rng.random(), rng.random(), rng.random()) * 12.0 - 6.0;
@@ -713,6 +778,8 @@ mod tests {
                     assert_eq!(accel.primitive(h.primitive), p);
                     assert_eq!(accel.group(&h), groups[order[h.primitive as usize] as usize]);
                     assert_eq!(accel.hit(&h, o, d), p.hit(o, d, h.t), "the packet's uv is the scalar test's");
+                    let j = order[h.primitive as usize] as usize;
+                    assert_eq!(accel.vertex_index(&h), (j < triangles).then(|| vertices.index[j]));
                     hits += 1;
                 }
                 let shadow = accel.occluded(o, d, tmax);
@@ -734,7 +801,7 @@ mod tests {
                 Primitive::Triangle([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)])
             })
             .collect();
-        let (accel, order) = Accel::build(&prims, &vec![0; prims.len()]);
+        let (accel, order) = Accel::build(&prims, &vec![0; prims.len()], Vertices::unshared(&prims));
         assert!(accel.triangles.bvh.stack_needed > STACK, "stack needed: {}", accel.triangles.bvh.stack_needed);
         let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
         let mut hits = 0;

@@ -5,7 +5,7 @@
 //! Ray batches are made once, before any clock starts, and traced in parallel chunks, so a
 //! figure counts traversal and intersection only.
 
-use crate::accel::Accel;
+use crate::accel::{Accel, Vertices};
 use crate::geometry::Primitive;
 use crate::sampler::{Sampler, SamplerKind};
 use crate::render::{self, Options};
@@ -208,12 +208,13 @@ pub fn trace_rays(accel: &Accel, rays: &[Ray], shadow: bool, threads: usize, rep
     Ok(RayRate { rays: rays.len(), hits, mrays_per_second: rays.len() as f64 / best / 1e6 })
 }
 
-/// Seconds to build the BVH over `primitives` on `threads` threads; the best of `repeats`.
-pub fn build_seconds(primitives: &[Primitive], threads: usize, repeats: u32) -> Result<f64> {
+/// Seconds to build the BVH over `primitives` (the triangles among them with `vertices`) on
+/// `threads` threads; the best of `repeats`.
+pub fn build_seconds(primitives: &[Primitive], vertices: &Vertices, threads: usize, repeats: u32) -> Result<f64> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let mut best = f64::INFINITY;
     for _ in 0..repeats {
-        let (accel, _) = pool.install(|| Accel::build(primitives, &vec![0; primitives.len()]));
+        let (accel, _) = pool.install(|| Accel::build(primitives, &vec![0; primitives.len()], vertices.clone()));
         best = best.min(accel.build_seconds);
     }
     Ok(best)
@@ -332,8 +333,8 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         let load_seconds = start.elapsed().as_secs_f64();
         let s = scene.settings;
         progress(&format!("{name}: BVH builds"));
-        let primitives: Vec<Primitive> = scene.accel.primitives().collect();
-        let (build_1, build_all) = (build_seconds(&primitives, 1, 3)?, build_seconds(&primitives, plan.threads, 3)?);
+        let (primitives, vertices): (Vec<Primitive>, Vertices) = (scene.accel.primitives().collect(), scene.accel.vertices());
+        let (build_1, build_all) = (build_seconds(&primitives, &vertices, 1, 3)?, build_seconds(&primitives, &vertices, plan.threads, 3)?);
         progress(&format!("{name}: ray batches"));
         let primary = primary_rays(&scene, plan.rays_spp);
         let (bounce, shadow) = secondary_rays(&scene, &primary);

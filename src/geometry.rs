@@ -190,38 +190,53 @@ fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &R
     (t > 0.0 && t.is_finite()).then(|| (t, Vec2::new(e1 / det, e2 / det)))
 }
 
-/// Up to four triangles in SIMD lanes ([vertex][axis], one triangle per lane), tested against
-/// one ray at once by the same watertight test, step for step, as `intersect_triangle`: the
-/// lanes give bit-identical t. Unused lanes repeat the last triangle.
+/// Up to four triangles in SIMD lanes, as the indices of their vertices in the mesh's shared
+/// positions ([vertex][lane]), tested against one ray at once by the same watertight test,
+/// step for step, as `intersect_triangle`: the lanes give bit-identical t. Unused lanes
+/// repeat the last triangle. Indices rather than vertex copies: 48 bytes a packet instead of
+/// 144, and the shading data's look-up for free; gathering the vertices cost no measurable
+/// ray rate (docs/performance.md).
 #[derive(Clone, Copy, Debug)]
 #[repr(C)]
 pub struct Triangle4 {
-    v: [[Vec4; 3]; 3],
+    index: [[u32; 4]; 3],
 }
 
 impl Triangle4 {
-    /// Packs 1 to 4 triangles.
-    pub fn new(triangles: &[[Vec3; 3]]) -> Self {
+    /// Packs 1 to 4 triangles, given by vertex indices.
+    pub fn new(triangles: &[[u32; 3]]) -> Self {
         let lane = |i: usize| triangles[i.min(triangles.len() - 1)];
-        let v = std::array::from_fn(|k| std::array::from_fn(|axis| Vec4::from_array(std::array::from_fn(|i| lane(i)[k][axis]))));
-        Self { v }
+        Self { index: std::array::from_fn(|k| std::array::from_fn(|i| lane(i)[k])) }
     }
 
-    pub fn triangle(&self, lane: usize) -> [Vec3; 3] {
-        std::array::from_fn(|k| Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane]))
+    /// Lane `lane`'s vertex indices.
+    pub fn vertex_index(&self, lane: usize) -> [u32; 3] {
+        self.index.map(|k| k[lane])
+    }
+
+    pub fn triangle(&self, positions: &[Vec3], lane: usize) -> [Vec3; 3] {
+        self.vertex_index(lane).map(|i| positions[i as usize])
+    }
+
+    /// Vertex `k` of the four lanes, axis by axis. (Written lane by lane: gathering with
+    /// `array::map` compiled to code that cost the bunny 20 % of its ray rate.)
+    #[inline(always)]
+    fn gather(&self, positions: &[Vec3], k: usize) -> [Vec4; 3] {
+        let p: [Vec3; 4] = std::array::from_fn(|lane| positions[self.index[k][lane] as usize]);
+        [Vec4::new(p[0].x, p[1].x, p[2].x, p[3].x), Vec4::new(p[0].y, p[1].y, p[2].y, p[3].y), Vec4::new(p[0].z, p[1].z, p[2].z, p[3].z)]
     }
 
     /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
     /// first of equals, so a repeated triangle never shadows its original.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    pub fn intersect(&self, positions: &[Vec3], ray: &Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
         let [kx, ky, kz] = ray.axes.map(usize::from);
         let (o, s) = (ray.o.to_array(), ray.shear);
         let rel = |p: &[Vec4; 3]| {
             let qz = p[kz] - Vec4::splat(o[kz]);
             (p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz, p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz, Vec4::splat(s.z) * qz)
         };
-        let (a, b, c) = (rel(&self.v[0]), rel(&self.v[1]), rel(&self.v[2]));
+        let (a, b, c) = (rel(&self.gather(positions, 0)), rel(&self.gather(positions, 1)), rel(&self.gather(positions, 2)));
         let e0 = b.0 * c.1 - b.1 * c.0;
         let e1 = c.0 * a.1 - c.1 * a.0;
         let e2 = a.0 * b.1 - a.1 * b.0;
@@ -229,7 +244,7 @@ impl Triangle4 {
         if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).any() {
             // An edge through the ray exactly: the scalar test redoes it in f64.
             return (0..4)
-                .filter_map(|i| intersect_triangle(self.triangle(i), ray).map(|(t, b)| (i, t, b)))
+                .filter_map(|i| intersect_triangle(self.triangle(positions, i), ray).map(|(t, b)| (i, t, b)))
                 .filter(|&(_, t, _)| t < tmax)
                 .min_by(|x, y| x.1.total_cmp(&y.1));
         }

@@ -69,11 +69,11 @@ fn needs_tangent(m: &Material) -> bool {
 impl Scene {
     /// Shades the hit `isect` (at `hit`) of a ray travelling along `d`.
     pub fn shade(&self, isect: &Intersection, hit: Hit, d: Vec3) -> ShadingPoint {
-        let prim = isect.primitive;
         let shape = &self.shapes[self.accel.group(isect) as usize];
         let material = self.materials[shape.material as usize];
         let mesh = shape.mesh.map(|m| &self.meshes[m as usize]);
-        let triangle = mesh.filter(|m| !m.triangles.is_empty()).map(|m| m.triangles[self.primitive_local[prim as usize] as usize]);
+        // The hit triangle's vertices within its mesh.
+        let triangle = mesh.zip(self.accel.vertex_index(isect)).map(|(m, v)| v.map(|i| i - m.first_vertex));
         let bary = |values: &[Vec3], t: [u32; 3]| {
             values[t[0] as usize] * (1.0 - hit.uv.x - hit.uv.y) + values[t[1] as usize] * hit.uv.x + values[t[2] as usize] * hit.uv.y
         };

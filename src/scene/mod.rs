@@ -4,7 +4,7 @@
 pub mod file;
 mod obj;
 
-use crate::accel::Accel;
+use crate::accel::{Accel, Vertices};
 use crate::brdf::{AshikhminShirley, Lambert, Material, Sampling};
 use crate::geometry::Primitive;
 use crate::lights::{AreaLight, Environment, Lights};
@@ -83,11 +83,12 @@ pub struct Shape {
     pub mesh: Option<u32>,
 }
 
-/// Per-vertex shading data of a mesh; `normals` or `tangents` is empty when absent, and
-/// `triangles` (vertex indices) is empty when both are.
+/// Per-vertex shading data of a mesh, for its vertices from `first_vertex` on in the
+/// acceleration structure's shared positions (whose indices a triangle hit reports);
+/// `normals` or `tangents` is empty when absent.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
-    pub triangles: Vec<[u32; 3]>,
+    pub first_vertex: u32,
     pub normals: Vec<Vec3>,
     pub tangents: Vec<Vec3>,
 }
@@ -99,10 +100,6 @@ pub struct Scene {
     pub shapes: Vec<Shape>,
     pub meshes: Vec<Mesh>,
     pub accel: Accel,
-    /// Per primitive number: its triangle index within its shape's mesh, only when some mesh
-    /// keeps per-vertex data (empty otherwise: a flat-shaded scene needs no index to find a
-    /// vertex). A primitive's shape is the accelerator's group of its hit.
-    pub primitive_local: Vec<u32>,
     pub lights: Lights,
     pub triangles: usize,
     /// Warnings met while loading (skipped degenerate triangles, a missing MTL).
@@ -117,17 +114,28 @@ struct Builder {
     meshes: Vec<Mesh>,
     primitives: Vec<Primitive>,
     primitive_shape: Vec<u32>,
-    primitive_local: Vec<u32>,
+    /// The triangles' shared vertices, in the order the triangles were added.
+    vertices: Vertices,
     /// (primitive index before the BVH build, radiance)
     emitters: Vec<(u32, Vec3)>,
     warnings: Vec<String>,
 }
 
 impl Builder {
-    fn add(&mut self, prim: Primitive, shape: u32, local: u32) -> u32 {
+    /// Adds a quad, sphere or cylinder; triangles come with their vertices (`add_triangle`).
+    fn add(&mut self, prim: Primitive, shape: u32) -> u32 {
+        debug_assert!(!matches!(prim, Primitive::Triangle(_)));
         self.primitives.push(prim);
         self.primitive_shape.push(shape);
-        self.primitive_local.push(local);
+        (self.primitives.len() - 1) as u32
+    }
+
+    /// Adds the triangle of the vertices `index` into `vertices.positions`.
+    fn add_triangle(&mut self, index: [u32; 3], shape: u32) -> u32 {
+        let v = index.map(|i| self.vertices.positions[i as usize]);
+        self.vertices.index.push(index);
+        self.primitives.push(Primitive::Triangle(v));
+        self.primitive_shape.push(shape);
         (self.primitives.len() - 1) as u32
     }
 
@@ -142,7 +150,7 @@ impl Builder {
     }
 
     fn finish(self, camera: Camera, settings: Settings, environment: Option<Environment>) -> Scene {
-        let (accel, order) = Accel::build(&self.primitives, &self.primitive_shape);
+        let (accel, order) = Accel::build(&self.primitives, &self.primitive_shape, self.vertices);
         let mut position = vec![0u32; order.len()];
         for (bvh_index, &original) in order.iter().enumerate() {
             position[original as usize] = bvh_index as u32;
@@ -152,18 +160,12 @@ impl Builder {
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
         let lights = Lights::new(area, environment, radius);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
-        let vertex_data = self.meshes.iter().any(|m| !m.triangles.is_empty());
         Scene {
             camera,
             settings,
             materials: self.materials,
             shapes: self.shapes,
             meshes: self.meshes,
-            primitive_local: if vertex_data {
-                order.iter().map(|&i| self.primitive_local[i as usize]).collect()
-            } else {
-                Vec::new()
-            },
             accel,
             lights,
             triangles,
@@ -279,7 +281,7 @@ impl Scene {
                 bail!("{key}.radiance is zero: expected a light that emits");
             }
             let shape = b.add_shape(Shape { material: black, tangent: TangentRule::Along(Vec3::X), rotation: Vec2::X, mesh: None });
-            let p = b.add(prim, shape, 0);
+            let p = b.add(prim, shape);
             b.emitters.push((p, radiance));
         }
         let environment = match &file.environment {
@@ -297,9 +299,7 @@ impl Scene {
 
     /// Bytes held by geometry, BVH and shading data.
     pub fn memory_bytes(&self) -> usize {
-        self.accel.memory_bytes()
-            + 4 * self.primitive_local.len()
-            + self.meshes.iter().map(|m| 12 * m.triangles.len() + 12 * (m.normals.len() + m.tangents.len())).sum::<usize>()
+        self.accel.memory_bytes() + self.meshes.iter().map(|m| 12 * (m.normals.len() + m.tangents.len())).sum::<usize>()
     }
 }
 
@@ -387,7 +387,7 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, key: &str, lookup: &
             let tangent = tangent_rule(*tangent, TangentRule::Around(Vec3::Y), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
             let prim = Primitive::Sphere { center: vec3(*center, &format!("{key}.center"))?, radius: positive(*radius, &format!("{key}.radius"))? };
-            b.add(prim, shape, 0);
+            b.add(prim, shape);
         }
         ShapeDesc::Cylinder { base, axis, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
@@ -399,7 +399,7 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, key: &str, lookup: &
             let tangent = tangent_rule(*tangent, TangentRule::Around(axis / height), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
             let prim = Primitive::Cylinder { base: vec3(*base, &format!("{key}.base"))?, axis: axis / height, height, radius: positive(*radius, &format!("{key}.radius"))? };
-            b.add(prim, shape, 0);
+            b.add(prim, shape);
         }
         ShapeDesc::Quad { corner, edge1, edge2, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
@@ -407,7 +407,7 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, key: &str, lookup: &
             let Primitive::Quad { edge1, .. } = prim else { unreachable!() };
             let tangent = tangent_rule(*tangent, TangentRule::Along(edge1.normalize()), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
-            b.add(prim, shape, 0);
+            b.add(prim, shape);
         }
         ShapeDesc::Mesh { file, material, translate, scale, rotate_y, tangent, tangent_rotation } => {
             let material = material.as_deref().map(|m| lookup(m, key)).transpose()?;

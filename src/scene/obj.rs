@@ -8,7 +8,6 @@
 
 use super::{Builder, Mesh, Shape, TangentRule};
 use crate::brdf::{AshikhminShirley, Lambert, Material};
-use crate::geometry::Primitive;
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{Quat, Vec2, Vec3};
 use std::path::Path;
@@ -173,12 +172,20 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
         }
         let uvs: Vec<Vec2> = mesh.texcoords.chunks_exact(2).map(|u| Vec2::new(u[0], u[1])).collect();
         let has_uvs = uvs.len() == positions.len();
+        // The vertices in space-filling-curve order, so that a BVH leaf's vertices lie close
+        // in memory (docs/performance.md measures it).
+        let (order, rank) = spatial_order(&positions);
+        let (positions, normals, uvs) = (permute(positions, &order), permute(normals, &order), permute(uvs, &order));
         let mut tangents = vec![Vec3::ZERO; if has_uvs { positions.len() } else { 0 }];
-        let mut triangles = Vec::with_capacity(mesh.indices.len() / 3);
         let shape_index = b.shapes.len() as u32;
         let mesh_index = b.meshes.len() as u32;
+        let first_vertex = u32::try_from(b.vertices.positions.len())
+            .ok()
+            .filter(|&n| n as usize + positions.len() <= u32::MAX as usize)
+            .ok_or_else(|| anyhow!("{}: object `{}`: the scene's meshes would hold more than 2³² − 1 vertices: expected fewer", path.display(), model.name))?;
+        b.vertices.positions.extend_from_slice(&positions);
         for f in mesh.indices.chunks_exact(3) {
-            let idx = [f[0], f[1], f[2]];
+            let idx = [f[0], f[1], f[2]].map(|i| rank[i as usize]);
             let v = idx.map(|i| positions[i as usize]);
             if !((v[1] - v[0]).cross(v[2] - v[0]).length_squared() > 0.0) {
                 skipped += 1;
@@ -195,9 +202,7 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
                     }
                 }
             }
-            let local = triangles.len() as u32;
-            triangles.push(idx);
-            let p = b.add(Primitive::Triangle(v), shape_index, local);
+            let p = b.add_triangle(idx.map(|i| first_vertex + i), shape_index);
             if let Some(e) = emission {
                 b.emitters.push((p, e));
             }
@@ -205,15 +210,39 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
         let tangent = rule.unwrap_or(if has_uvs { TangentRule::Uv } else { TangentRule::Around(Vec3::Y) });
         let rotation = rot.map_or(rotation, |deg| Vec2::new(deg.to_radians().cos(), deg.to_radians().sin()));
         b.add_shape(Shape { material: mat, tangent, rotation, mesh: Some(mesh_index) });
-        if normals.is_empty() && tangents.is_empty() {
-            triangles = Vec::new(); // flat and untextured: nothing to look up per vertex
-        }
-        b.meshes.push(Mesh { triangles, normals, tangents });
+        b.meshes.push(Mesh { first_vertex, normals, tangents });
     }
     if skipped > 0 {
         b.warnings.push(format!("{}: skipped {skipped} degenerate (zero-area) triangles", path.display()));
     }
     Ok(())
+}
+
+/// The vertices sorted along a Morton curve over their bounds: (the new order's original
+/// indices, each original index's new one).
+fn spatial_order(positions: &[Vec3]) -> (Vec<u32>, Vec<u32>) {
+    let (lo, hi) = positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    // 21 bits per axis, the most a 64-bit code holds.
+    let scale = ((1u32 << 21) - 1) as f32 / (hi - lo).max_element().max(f32::MIN_POSITIVE);
+    let code = |p: Vec3| {
+        let [x, y, z] = ((p - lo) * scale).to_array().map(|c| c as u32);
+        obvhs::ploc::morton::morton_encode_u64(x, y, z)
+    };
+    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+    order.sort_by_cached_key(|&i| code(positions[i as usize]));
+    let mut rank = vec![0u32; positions.len()];
+    for (new, &old) in order.iter().enumerate() {
+        rank[old as usize] = new as u32;
+    }
+    (order, rank)
+}
+
+/// Per-vertex `values` in the new `order`; left as they are unless one per vertex.
+fn permute<T: Copy>(values: Vec<T>, order: &[u32]) -> Vec<T> {
+    if values.len() != order.len() {
+        return values;
+    }
+    order.iter().map(|&i| values[i as usize]).collect()
 }
 
 /// `lobe render model.obj`: the mesh framed by a camera on +z, slightly above, with a 35°

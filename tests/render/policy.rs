@@ -131,3 +131,50 @@ translate = [10.0, 0.0, 0.0]
     let hit = iso.accel.hit(&isect, Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
     assert_eq!(iso.shade(&isect, hit, -Vec3::Z).frame, lobe::shading::Frame::from_normal(hit.ng));
 }
+
+/// Interpolated normals follow their vertices wherever the loader stores them: two instances
+/// of one mesh (the second's vertices after the first's in the shared positions, each mesh
+/// reordered along a space-filling curve) shade a hit with the barycentric blend of the very
+/// normals the OBJ gave its triangle's vertices.
+#[test]
+fn vertex_normals_follow_their_vertices_in_every_mesh() {
+    use glam::Vec3;
+    let dir = std::env::temp_dir().join(format!("lobe-normals-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The unit square in z = 0, four distinct normals, listed in an order the curve changes.
+    let normals = [Vec3::new(0.3, 0.0, 1.0), Vec3::new(0.0, -0.4, 1.0), Vec3::new(-0.2, 0.5, 1.0), Vec3::new(0.1, 0.1, 1.0)].map(Vec3::normalize);
+    let vn: String = normals.iter().map(|n| format!("vn {} {} {}\n", n.x, n.y, n.z)).collect();
+    write(&dir, "n.obj", &format!("v 1 1 0\nv 0 0 0\nv 0 1 0\nv 1 0 0\n{vn}f 2//2 4//4 1//1\nf 2//2 1//1 3//3\n"));
+    let text = r#"
+[camera]
+position = [0.0, 0.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 30.0
+[film]
+width = 4
+height = 4
+[materials.white]
+type = "lambert"
+rd = 0.5
+[[shapes]]
+type = "mesh"
+file = "n.obj"
+material = "white"
+[[shapes]]
+type = "mesh"
+file = "n.obj"
+material = "white"
+translate = [3.0, 0.0, 0.0]
+"#;
+    let s = Scene::parse(text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    for x0 in [0.0, 3.0] {
+        // (0.9, 0.1) on the first triangle (vertices 2, 4, 1: (0,0), (1,0), (1,1)) has
+        // barycentrics 0.1, 0.8, 0.1.
+        let (o, d) = (Vec3::new(x0 + 0.9, 0.1, 2.0), -Vec3::Z);
+        let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
+        let hit = s.accel.hit(&isect, o, d);
+        let expected = (0.1 * normals[1] + 0.8 * normals[3] + 0.1 * normals[0]).normalize();
+        let n = s.shade(&isect, hit, d).frame.n;
+        assert!((n - expected).length() < 1e-5, "mesh at x = {x0}: {n} against {expected}");
+    }
+}
