@@ -3,7 +3,7 @@
 //! One light is picked per shading point in proportion to its power.
 
 use crate::distribution::{Distribution1D, Distribution2D};
-use crate::geometry::{OFFSET_SCALE, Primitive};
+use crate::geometry::{Hit, Primitive, quad_hit, triangle_hit};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
 
@@ -11,6 +11,7 @@ pub fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
 }
 
+/// An emitting quad or triangle, with what every sample of it needs computed once.
 #[derive(Clone, Copy, Debug)]
 pub struct AreaLight {
     /// The emitting primitive's number (the acceleration structure's order), and the
@@ -18,6 +19,37 @@ pub struct AreaLight {
     pub primitive: u32,
     pub shape: Primitive,
     pub radiance: Vec3,
+    /// The unit normal it emits along, its area, and the offset of a surface point on it.
+    ng: Vec3,
+    area: f32,
+    offset: f32,
+}
+
+impl AreaLight {
+    /// `None` for a sphere or cylinder, which cannot emit.
+    pub fn new(primitive: u32, shape: Primitive, radiance: Vec3) -> Option<Self> {
+        // The normal and offset of any point on it: those of a hit at its first corner.
+        let Hit { ng, offset, .. } = match shape {
+            Primitive::Quad { corner, edge1, edge2 } => quad_hit([corner, edge1, edge2], Vec2::ZERO),
+            Primitive::Triangle(v) => triangle_hit(v, Vec2::ZERO),
+            Primitive::Sphere { .. } | Primitive::Cylinder { .. } => return None,
+        };
+        Some(AreaLight { primitive, shape, radiance, ng, area: shape.area(), offset })
+    }
+
+    /// A uniformly distributed point on the light.
+    fn sample_point(&self, u: Vec2) -> Vec3 {
+        match self.shape {
+            Primitive::Quad { corner, edge1, edge2 } => corner + u.x * edge1 + u.y * edge2,
+            Primitive::Triangle([a, b, c]) => {
+                // Uniform barycentrics by the square-root map.
+                let s = u.x.sqrt();
+                let (b1, b2) = (1.0 - s, u.y * s);
+                a * (1.0 - b1 - b2) + b * b1 + c * b2
+            }
+            Primitive::Sphere { .. } | Primitive::Cylinder { .. } => unreachable!("AreaLight::new refuses them"),
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -151,7 +183,7 @@ pub struct Lights {
 impl Lights {
     /// `scene_radius` sizes the environment's power (π L̄ over a disc of that radius).
     pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, scene_radius: f32) -> Self {
-        let mut power: Vec<f32> = area.iter().map(|l| PI * luminance(l.radiance) * l.shape.area()).collect();
+        let mut power: Vec<f32> = area.iter().map(|l| PI * luminance(l.radiance) * l.area).collect();
         if let Some(env) = &environment {
             power.push(PI * luminance(env.mean_radiance()) * PI * scene_radius * scene_radius);
         }
@@ -188,7 +220,7 @@ impl Lights {
         if cos_l <= 0.0 {
             return 0.0;
         }
-        pick.discrete_pdf(i) * d2 / (cos_l * self.area[i].shape.area())
+        pick.discrete_pdf(i) * d2 / (cos_l * self.area[i].area)
     }
 
     /// The density with which `sample` picks the environment and direction `d`.
@@ -209,36 +241,17 @@ impl Lights {
             let (wi, pdf) = env.sample(u);
             return (pdf > 0.0).then(|| LightSample { wi, point: None, radiance: env.radiance(wi), pdf: pick_pdf * pdf, offset: 0.0 });
         }
-        let light = self.area[i];
-        let prim = &light.shape;
-        let (q, ng, offset) = sample_area(prim, u)?;
+        let light = &self.area[i];
+        let q = light.sample_point(u);
         let to = q - p;
         let d2 = to.length_squared();
         let distance = d2.sqrt();
         let wi = to / distance;
-        let cos_l = -ng.dot(wi);
+        let cos_l = -light.ng.dot(wi);
         if cos_l <= 0.0 || d2 == 0.0 {
             return None; // the back of a one-sided light
         }
-        Some(LightSample { wi, point: Some(q), radiance: light.radiance, pdf: pick_pdf * d2 / (cos_l * prim.area()), offset })
-    }
-}
-
-/// A uniformly distributed point on an emitting primitive: position, unit normal, offset.
-fn sample_area(prim: &Primitive, u: Vec2) -> Option<(Vec3, Vec3, f32)> {
-    match *prim {
-        Primitive::Quad { corner, edge1, edge2 } => {
-            let q = corner + u.x * edge1 + u.y * edge2;
-            Some((q, edge1.cross(edge2).normalize(), OFFSET_SCALE * (corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element())))
-        }
-        Primitive::Triangle([a, b, c]) => {
-            // Uniform barycentrics by the square-root map.
-            let s = u.x.sqrt();
-            let (b1, b2) = (1.0 - s, u.y * s);
-            let q = a * (1.0 - b1 - b2) + b * b1 + c * b2;
-            Some((q, (b - a).cross(c - a).normalize(), OFFSET_SCALE * a.abs().max(b.abs()).max(c.abs()).max_element()))
-        }
-        Primitive::Sphere { .. } | Primitive::Cylinder { .. } => None,
+        Some(LightSample { wi, point: Some(q), radiance: light.radiance, pdf: pick_pdf * d2 / (cos_l * light.area), offset: light.offset })
     }
 }
 

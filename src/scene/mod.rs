@@ -155,7 +155,8 @@ impl Builder {
         for (bvh_index, &original) in order.iter().enumerate() {
             position[original as usize] = bvh_index as u32;
         }
-        let area = self.emitters.iter().map(|&(p, radiance)| AreaLight { primitive: position[p as usize], shape: self.primitives[p as usize], radiance }).collect();
+        // Only quads and mesh triangles are made emitters.
+        let area = self.emitters.iter().filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance)).collect();
         let (lo, hi) = self.primitives.iter().map(Primitive::bounds).fold((Vec3::MAX, Vec3::MIN), |(a, b), (c, d)| (a.min(c), b.max(d)));
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
         let lights = Lights::new(area, environment, radius);
