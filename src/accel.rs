@@ -8,7 +8,9 @@
 //!
 //! Primitives are numbered in traversal order: triangles first, leaf by leaf and lane by
 //! lane, then quads, then spheres and cylinders; the rest of the scene indexes its
-//! per-primitive data by that number.
+//! per-primitive data by that number. Triangle packets hold vertex indices into the shared
+//! positions the scene hands over (`Vertices`), and a hit reports them, so shading finds
+//! per-vertex data without a per-triangle table of its own.
 
 use crate::geometry::{self, Hit, Primitive, Quad4, Triangle4};
 use glam::{Vec2, Vec3, Vec4};

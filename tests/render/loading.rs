@@ -1,6 +1,6 @@
 //! Determinism and the loader's errors.
 
-use super::{render_film, scene};
+use super::{render_film, scene, temp_dir};
 use lobe::scene::Scene;
 use std::path::Path;
 
@@ -99,13 +99,6 @@ fn overrides_set_any_key() {
     assert_eq!(a.nu(), 77.0);
     let e = Scene::parse(SMALL, Path::new("x.toml"), &[lobe::scene::parse_override("render.spp=many").unwrap()]).err().unwrap();
     assert!(format!("{e:#}").contains("spp"), "{e:#}");
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("lobe-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// MTL keys map onto the model: Kd → rd, Ks → rs, Ns → nu = nv, Nu/Nv override, Ke emits.

@@ -20,6 +20,14 @@ pub fn scene(text: &str) -> Scene {
     Scene::parse(text, Path::new("test.toml"), &[independent]).unwrap_or_else(|e| panic!("{e:#}"))
 }
 
+/// An empty scratch directory for the files of test `name`.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("lobe-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 pub fn render_film(scene: &Scene, threads: usize) -> Film {
     render(scene, Options { threads: Some(threads), ..Default::default() }, &|_| ()).unwrap().film
 }

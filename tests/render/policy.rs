@@ -2,7 +2,7 @@
 //! shading normals say, and no black fringe where interpolated normals bend past the
 //! silhouette.
 
-use super::render_film;
+use super::{render_film, temp_dir};
 use lobe::scene::Scene;
 
 fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
@@ -16,8 +16,7 @@ fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
 /// floor lit from above must be lit everywhere (no black fringes from the tilted normals).
 #[test]
 fn tilted_shading_normals_neither_leak_nor_blacken() {
-    let dir = std::env::temp_dir().join(format!("lobe-policy-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("policy");
     let lean = (80f32.to_radians().sin(), 80f32.to_radians().cos());
     write(
         &dir,
@@ -71,8 +70,7 @@ radiance = 5.0
 /// vanishes; isotropic materials skip the tangent altogether.
 #[test]
 fn tangent_rules_lay_u_where_documented() {
-    let dir = std::env::temp_dir().join(format!("lobe-tangent-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("tangent");
     // A unit square in the z = 0 plane whose u texture coordinate runs along +y.
     write(&dir, "uv.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
     let text = r#"
@@ -139,8 +137,7 @@ translate = [10.0, 0.0, 0.0]
 #[test]
 fn vertex_normals_follow_their_vertices_in_every_mesh() {
     use glam::Vec3;
-    let dir = std::env::temp_dir().join(format!("lobe-normals-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("normals");
     // The unit square in z = 0, four distinct normals, listed in an order the curve changes.
     let normals = [Vec3::new(0.3, 0.0, 1.0), Vec3::new(0.0, -0.4, 1.0), Vec3::new(-0.2, 0.5, 1.0), Vec3::new(0.1, 0.1, 1.0)].map(Vec3::normalize);
     let vn: String = normals.iter().map(|n| format!("vn {} {} {}\n", n.x, n.y, n.z)).collect();
