@@ -541,14 +541,9 @@ impl Accel {
         assert!(vertices.index.iter().flatten().all(|&i| (i as usize) < n), "vertex indices within the positions");
         let triangles = Packed::build(primitives, groups, &index, &vertices.index, vertices.positions, &mut order);
         let quads_from = order.len() as u32;
-        let index = of_kind(|p| matches!(p, Primitive::Quad { .. }));
-        let data: Vec<[Vec3; 3]> = index
-            .iter()
-            .map(|&i| match primitives[i as usize] {
-                Primitive::Quad { corner, edge1, edge2 } => [corner, edge1, edge2],
-                _ => unreachable!("filtered to quads"),
-            })
-            .collect();
+        let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) = (primitives.iter().enumerate())
+            .filter_map(|(i, p)| if let Primitive::Quad { corner, edge1, edge2 } = *p { Some((i as u32, [corner, edge1, edge2])) } else { None })
+            .unzip();
         let quads = Packed::build(primitives, groups, &index, &data, Vec::new(), &mut order);
         let analytic_from = order.len() as u32;
         let index = of_kind(|p| matches!(p, Primitive::Sphere { .. } | Primitive::Cylinder { .. }));
