@@ -11,6 +11,9 @@ fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
     p
 }
 
+/// A 4×4 film looking down −z from z = 5 at the origin.
+const FRONT_VIEW: &str = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 30.0\n[film]\nwidth = 4\nheight = 4\n";
+
 /// A floor quad made of two triangles whose vertex normals lean 80° sideways, lit only from
 /// below by a light facing up at it, seen from above: it must stay black. Then the same
 /// floor lit from above must be lit everywhere (no black fringes from the tilted normals).
@@ -73,14 +76,7 @@ fn tangent_rules_lay_u_where_documented() {
     let dir = temp_dir("tangent");
     // A unit square in the z = 0 plane whose u texture coordinate runs along +y.
     write(&dir, "uv.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
-    let text = r#"
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-fov_y = 30.0
-[film]
-width = 4
-height = 4
+    let text = FRONT_VIEW.to_owned() + r#"
 [materials.brushed]
 type = "ashikhmin-shirley"
 rs = 0.9
@@ -103,7 +99,7 @@ file = "uv.obj"
 material = "brushed"
 translate = [10.0, 0.0, 0.0]
 "#;
-    let s = Scene::parse(text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let s = Scene::parse(&text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
     let shade_at = |o: glam::Vec3, d: glam::Vec3| {
         let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
         let hit = s.accel.hit(&isect, o, d);
@@ -142,14 +138,7 @@ fn vertex_normals_follow_their_vertices_in_every_mesh() {
     let normals = [Vec3::new(0.3, 0.0, 1.0), Vec3::new(0.0, -0.4, 1.0), Vec3::new(-0.2, 0.5, 1.0), Vec3::new(0.1, 0.1, 1.0)].map(Vec3::normalize);
     let vn: String = normals.iter().map(|n| format!("vn {} {} {}\n", n.x, n.y, n.z)).collect();
     write(&dir, "n.obj", &format!("v 1 1 0\nv 0 0 0\nv 0 1 0\nv 1 0 0\n{vn}f 2//2 4//4 1//1\nf 2//2 1//1 3//3\n"));
-    let text = r#"
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-fov_y = 30.0
-[film]
-width = 4
-height = 4
+    let text = FRONT_VIEW.to_owned() + r#"
 [materials.white]
 type = "lambert"
 rd = 0.5
@@ -163,7 +152,7 @@ file = "n.obj"
 material = "white"
 translate = [3.0, 0.0, 0.0]
 "#;
-    let s = Scene::parse(text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let s = Scene::parse(&text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
     for x0 in [0.0, 3.0] {
         // (0.9, 0.1) on the first triangle (vertices 2, 4, 1: (0,0), (1,0), (1,1)) has
         // barycentrics 0.1, 0.8, 0.1.
