@@ -313,6 +313,9 @@ trait Packet: Sized {
     /// with odds in proportion to its area, and a packet costs the same for one lane as for
     /// four); more trades rays for fuller packets.
     const MERGE_AREA: f32;
+    /// Whether one packet may hold primitives of different groups, each primitive then
+    /// keeping its own (4 bytes each); otherwise a packet holds one group's and records it.
+    const MIXES_GROUPS: bool;
     /// What one lane is packed from.
     type Lane: Copy;
     fn pack(lanes: &[Self::Lane]) -> Self;
@@ -329,6 +332,9 @@ trait Packet: Sized {
 /// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
 impl Packet for Triangle4 {
     const MERGE_AREA: f32 = f32::INFINITY;
+    /// A mesh is one group, so its packets almost never span two: per packet it is 2 bytes a
+    /// triangle instead of 4.
+    const MIXES_GROUPS: bool = false;
     /// The triangle's vertex indices.
     type Lane = [u32; 3];
     fn pack(lanes: &[[u32; 3]]) -> Self {
@@ -351,6 +357,9 @@ impl Packet for Triangle4 {
 /// heuristic's criterion).
 impl Packet for Quad4 {
     const MERGE_AREA: f32 = 1.0;
+    /// A scene's quads are mostly a shape each (the Cornell box's 16): kept apart, every one
+    /// had a packet of its own, 3 lanes of 4 wasted (mixing them: its render 1.17× faster).
+    const MIXES_GROUPS: bool = true;
     /// (corner, edge1, edge2).
     type Lane = [Vec3; 3];
     fn pack(lanes: &[[Vec3; 3]]) -> Self {
@@ -375,9 +384,11 @@ struct Packed<P> {
     packets: Vec<P>,
     /// The vertex positions triangle packets index; empty for quads.
     positions: Vec<Vec3>,
-    /// Per packet: its first primitive number (its lanes follow on) and the group its
-    /// primitives share.
+    /// Per packet: its first primitive number (its lanes follow on) and its first lane's
+    /// group, which is every lane's unless `P::MIXES_GROUPS`.
     info: Vec<PacketInfo>,
+    /// With `P::MIXES_GROUPS`, each primitive's group, by number from this set's first.
+    groups: Vec<u32>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -388,28 +399,38 @@ struct PacketInfo {
 
 impl<P: Packet> Packed<P> {
     /// Packs this kind's primitives, `primitives[index[k]]` packed from `data[k]`, numbering
-    /// them from `order.len()` on and appending their input indices to `order`. A packet
-    /// holds one group's primitives only, so a leaf whose primitives span groups takes a
-    /// packet each.
+    /// them from `order.len()` on and appending their input indices to `order`. Unless
+    /// `P::MIXES_GROUPS`, a packet holds one group's primitives only, so a leaf whose
+    /// primitives span groups takes a packet each.
     fn build(primitives: &[Primitive], groups: &[u32], index: &[u32], data: &[P::Lane], positions: Vec<Vec3>, order: &mut Vec<u32>) -> Self {
         let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let group = |k: u32| groups[index[k as usize] as usize];
         let (mut packets, mut info) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
+        let mut lane_groups = Vec::new();
         let mut leaf_prims = Vec::with_capacity(LEAF_SIZE);
         let bvh = Bvh4::collapse(&build_bvh2(&kind), P::MERGE_AREA, |leaf| {
             leaf_prims.clear();
             leaf_prims.extend_from_slice(leaf);
             leaf_prims.sort_by_key(|&k| group(k));
             let start = packets.len();
-            for run in leaf_prims.chunk_by(|&a, &b| group(a) == group(b)) {
+            for run in leaf_prims.chunk_by(|&a, &b| P::MIXES_GROUPS || group(a) == group(b)) {
                 info.push(PacketInfo { first: order.len() as u32, group: group(run[0]) });
+                if P::MIXES_GROUPS {
+                    lane_groups.extend(run.iter().map(|&k| group(k)));
+                }
                 order.extend(run.iter().map(|&k| index[k as usize]));
                 let lanes: Vec<P::Lane> = run.iter().map(|&k| data[k as usize]).collect();
                 packets.push(P::pack(&lanes));
             }
             leaf_code(start, packets.len() - start)
         });
-        Packed { bvh, packets, positions, info }
+        Packed { bvh, packets, positions, info, groups: lane_groups }
+    }
+
+    /// The group of lane `lane` of packet `packet`.
+    fn group(&self, packet: u32, lane: u8) -> u32 {
+        let info = self.info[packet as usize];
+        if P::MIXES_GROUPS { self.groups[(info.first - self.info[0].first) as usize + lane as usize] } else { info.group }
     }
 
     /// The nearest hit closer than `t_best`, as (packet, lane, uv), shortening `t_best`.
@@ -463,6 +484,7 @@ impl<P: Packet> Packed<P> {
             + std::mem::size_of_val(self.packets.as_slice())
             + std::mem::size_of_val(self.positions.as_slice())
             + std::mem::size_of_val(self.info.as_slice())
+            + std::mem::size_of_val(self.groups.as_slice())
     }
 }
 
@@ -630,8 +652,8 @@ impl Accel {
     /// The group of the primitive an intersection found.
     pub fn group(&self, isect: &Intersection) -> u32 {
         match isect.slot {
-            Slot::Triangle { packet, .. } => self.triangles.info[packet as usize].group,
-            Slot::Quad { packet, .. } => self.quads.info[packet as usize].group,
+            Slot::Triangle { packet, lane } => self.triangles.group(packet, lane),
+            Slot::Quad { packet, lane } => self.quads.group(packet, lane),
             Slot::Analytic(i) => self.analytic_group[i as usize],
         }
     }
@@ -735,6 +757,11 @@ mod tests {
             prims.push(Primitive::Triangle(vertices.index[k].map(|i| positions[i as usize])));
         }
         prims.push(Primitive::Quad { corner: Vec3::new(-5.0, -4.5, -5.0), edge1: Vec3::X * 10.0, edge2: Vec3::Z * 10.0 });
+        // Small quads side by side, which share packets across groups.
+        for k in 0..6 {
+            let corner = Vec3::new(-3.0 + k as f32 * 0.7, 3.0, v().z);
+            prims.push(Primitive::Quad { corner, edge1: Vec3::X * 0.6 + v() * 0.1, edge2: Vec3::Z * 0.6 + v() * 0.1 });
+        }
         for _ in 0..6 {
             prims.push(Primitive::Sphere { center: v() * 4.0, radius: 0.5 });
         }
@@ -784,6 +811,7 @@ mod tests {
                 blocked += shadow as u32;
             }
             assert!(hits > 400 && blocked == hits, "{triangles} triangles: {hits} hits");
+            assert!(accel.quads.packets.len() < 7, "the 7 quads of 3 groups share packets: {}", accel.quads.packets.len());
         }
     }
 
