@@ -27,7 +27,6 @@ const LEAF_SIZE: usize = 4;
 /// quads) or shapes (spheres, cylinders) it has, less one, and the low 28 the first.
 const LEAF: u32 = 1 << 31;
 const EMPTY: u32 = u32::MAX;
-/// Sibling leaves merge when their union's area is at most this times the sum of theirs.
 /// Traversal keeps this many deferred children on its stack without allocating; a BVH deep
 /// enough to need more (possible only for pathological inputs) traverses with a heap stack.
 const STACK: usize = 96;
@@ -332,8 +331,8 @@ trait Packet: Sized {
 /// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
 impl Packet for Triangle4 {
     const MERGE_AREA: f32 = f32::INFINITY;
-    /// A mesh is one group, so its packets almost never span two: per packet it is 2 bytes a
-    /// triangle instead of 4.
+    /// A mesh is one group, so its packets almost never span two: a group per packet is about
+    /// 1 byte a triangle instead of 4.
     const MIXES_GROUPS: bool = false;
     /// The triangle's vertex indices.
     type Lane = [u32; 3];
@@ -358,7 +357,7 @@ impl Packet for Triangle4 {
 impl Packet for Quad4 {
     const MERGE_AREA: f32 = 1.0;
     /// A scene's quads are mostly a shape each (the Cornell box's 16): kept apart, every one
-    /// had a packet of its own, 3 lanes of 4 wasted (mixing them: its render 1.17× faster).
+    /// had a packet of its own, 3 lanes of 4 wasted (mixing them: its render 1.09–1.13× faster).
     const MIXES_GROUPS: bool = true;
     /// (corner, edge1, edge2).
     type Lane = [Vec3; 3];
@@ -550,7 +549,7 @@ fn build_bvh2(primitives: &[Primitive]) -> Bvh2 {
 
 impl Accel {
     /// Builds over `primitives`, each in group `groups[i]` (the scene's shape: what
-    /// `group` answers for a hit, kept per packet rather than per primitive), the triangles
+    /// `group` answers for a hit, kept per packet for triangles), the triangles
     /// among them stored as `vertices` index them; returns the structure and, for each
     /// primitive number, its index in the input.
     pub fn build(primitives: &[Primitive], groups: &[u32], vertices: Vertices) -> (Self, Vec<u32>) {

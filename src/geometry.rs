@@ -194,8 +194,8 @@ fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &R
 /// positions ([vertex][lane]), tested against one ray at once by the same watertight test,
 /// step for step, as `intersect_triangle`: the lanes give bit-identical t. Unused lanes
 /// repeat the last triangle. Indices rather than vertex copies: 48 bytes a packet instead of
-/// 144, and the shading data's look-up for free; gathering the vertices cost no measurable
-/// ray rate (docs/performance.md).
+/// 144, and the shading data's look-up for free; gathering the vertices costs ~5–10 % of the
+/// ray rate on the bench scenes (docs/performance.md).
 #[derive(Clone, Copy, Debug)]
 #[repr(C)]
 pub struct Triangle4 {
