@@ -177,6 +177,16 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
     (bounce, shadow)
 }
 
+/// As many rays as `like`, from outside the scene's bounds and pointing away from them: every
+/// BVH rejects them at its root, so tracing them costs what any ray costs before traversal
+/// (its set-up and the root tests), the floor under `incoherent_1_thread`. bench/peers/ times
+/// Embree on the same kind of batch.
+pub fn floor_rays(accel: &Accel, like: &[Ray]) -> Vec<Ray> {
+    let (lo, hi) = accel.primitives().map(|p| p.bounds()).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), (l, h)| (lo.min(l), hi.max(h)));
+    let o = hi + (hi - lo) + Vec3::ONE;
+    like.iter().map(|r| Ray { o, d: Vec3::ONE.normalize(), tmax: r.tmax }).collect()
+}
+
 /// Rays per second and how many rays hit something.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct RayRate {
@@ -308,6 +318,8 @@ pub struct Report {
     pub coherent: RayRate,
     pub incoherent: RayRate,
     pub incoherent_1_thread: RayRate,
+    /// `floor_rays` like the incoherent ones, on 1 thread: none hits.
+    pub floor_1_thread: RayRate,
     pub shadow: RayRate,
     pub variants: Vec<Variant>,
     pub scaling_spp: u32,
@@ -345,6 +357,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         let coherent = trace_rays(&scene.accel, &primary, false, plan.threads, 3)?;
         let incoherent = trace_rays(&scene.accel, &bounce, false, plan.threads, 3)?;
         let incoherent_1_thread = trace_rays(&scene.accel, &bounce, false, 1, 3)?;
+        let floor_1_thread = trace_rays(&scene.accel, &floor_rays(&scene.accel, &bounce), false, 1, 3)?;
         let shadow = trace_rays(&scene.accel, &shadow, true, plan.threads, 3)?;
         let mut variants = Vec::new();
         for (variant, defs) in [("lambert", &[][..]), ("glossy", &GLOSSY[..])] {
@@ -384,6 +397,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             coherent,
             incoherent,
             incoherent_1_thread,
+            floor_1_thread,
             shadow,
             variants,
             scaling_spp: plan.scaling_spp,

@@ -521,15 +521,15 @@ fn bench(args: BenchArgs) -> Result<()> {
         out!("{}", serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "scenes": reports }))?);
         return Ok(());
     }
-    out!("{threads} threads; rays in Mrays/s; path tracing in M samples/s at each scene's own size and spp");
+    out!("{threads} threads; rays in Mrays/s (\"1 thread\": the incoherent ones; \"floor\": ns a ray costs before traversal, 1 thread); path tracing in M samples/s at each scene's own size and spp");
     out!(
-        "{:<8} {:>9} {:>8} {:>8} {:>8} {:>9} {:>10} {:>7} {:>8} {:>8} {:>8} {:>8}",
-        "scene", "triangles", "B/tri", "build1 s", "buildN s", "coherent", "incoherent", "shadow", "lambert", "glossy", "lambert s", "scaling"
+        "{:<8} {:>9} {:>8} {:>8} {:>8} {:>9} {:>10} {:>8} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8}",
+        "scene", "triangles", "B/tri", "build1 s", "buildN s", "coherent", "incoherent", "1 thread", "floor ns", "shadow", "lambert", "glossy", "lambert s", "scaling"
     );
     for r in &reports {
         let path = |v: usize| r.variants.get(v).map_or(0.0, |v| v.path.samples_per_second / 1e6);
         out!(
-            "{:<8} {:>9} {:>8} {:>8.3} {:>8.3} {:>9.1} {:>10.1} {:>7.1} {:>8.2} {:>8.2} {:>8.2} {:>7.1}%",
+            "{:<8} {:>9} {:>8} {:>8.3} {:>8.3} {:>9.1} {:>10.1} {:>8.1} {:>8.1} {:>7.1} {:>8.2} {:>8.2} {:>8.2} {:>7.1}%",
             r.scene,
             r.triangles,
             r.bytes_per_triangle.map_or("-".into(), |b| format!("{b:.1}")),
@@ -537,6 +537,8 @@ fn bench(args: BenchArgs) -> Result<()> {
             r.build_seconds_all_threads,
             r.coherent.mrays_per_second,
             r.incoherent.mrays_per_second,
+            r.incoherent_1_thread.mrays_per_second,
+            1e3 / r.floor_1_thread.mrays_per_second,
             r.shadow.mrays_per_second,
             path(0),
             path(1),

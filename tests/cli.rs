@@ -186,6 +186,10 @@ fn bench_reports_every_figure_and_dumps_rays() {
         assert!(r[key]["hits"].as_u64().unwrap() > 0, "{key}");
     }
     assert_eq!(r["coherent"]["rays"].as_u64(), Some(512 * 512));
+    // The floor's rays start outside the scene and point away: as many, and none hits.
+    assert_eq!(r["floor_1_thread"]["rays"], r["incoherent"]["rays"]);
+    assert_eq!(r["floor_1_thread"]["hits"].as_u64(), Some(0));
+    assert!(r["floor_1_thread"]["mrays_per_second"].as_f64().unwrap() > r["incoherent_1_thread"]["mrays_per_second"].as_f64().unwrap() / 100.0);
     // 16 quads: at least four packets of four, and 4-wide nodes above them.
     assert!(r["packets"].as_u64().unwrap() >= 4 && r["bvh_nodes"].as_u64().unwrap() >= 1, "{r}");
     let names: Vec<&str> = r["variants"].as_array().unwrap().iter().map(|v| v["name"].as_str().unwrap()).collect();

@@ -1,7 +1,7 @@
 """Renders every bench scene and variant with lobe and the peers, on this machine, in one run,
 and prints their times side by side (see run.sh, which sets up the peers first).
 
-    python compare.py [--runs N] [--only cornell,bunny] [--no-scalar] [--no-cycles]
+    python compare.py [--runs N] [--only cornell,bunny] [--no-scalar] [--no-cycles] [--rays-only]
 
 Every renderer gets the same scene (scene.py reads lobe's TOML), camera, film, spp, path
 length and box filter. Times are render time only, medians of N runs (lobe: `render_seconds`
@@ -45,12 +45,15 @@ def main():
     ap.add_argument("--only", default="")
     ap.add_argument("--no-scalar", action="store_true")
     ap.add_argument("--no-cycles", action="store_true")
+    ap.add_argument("--rays-only", action="store_true", help="only lobe bench's rays and BVH beside Embree's: no renders")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     only = [s for s in args.only.split(",") if s]
     print("lobe bench (rays, BVH, memory) ...", file=sys.stderr)
     bench = run_json([LOBE, "bench", "--json", "--dump", OUT, "--dir", os.path.join(ROOT, "scenes", "bench")]
-                     + (["--only", ",".join(only)] if only else []))
+                     + (["--only", ",".join(only)] if only else [])
+                     # Its path-tracing figures are not reported then: take them short.
+                     + (["--spp", "1", "--scaling-spp", "1"] if args.rays_only else []))
     import mitsuba as mi
     mi.set_variant("scalar_rgb")
     results = {"threads": bench["threads"], "scenes": []}
@@ -58,7 +61,7 @@ def main():
         name, file = sc["scene"], sc["file"]
         emb = run_json([PY, "embree_rays.py", OUT, name])
         entry = {"scene": name, "lobe_bench": sc, "embree": emb, "variants": []}
-        for v in sc["variants"]:
+        for v in [] if args.rays_only else sc["variants"]:
             defs = sum((["-D", d] for d in v["overrides"]), [])
             tag = f"{name}-{v['name']}"
             print(f"{tag}: lobe", file=sys.stderr)
@@ -94,26 +97,33 @@ def main():
 
 
 def report(results):
-    print(f"render seconds, {results['threads']} threads, 512x512, 64 spp, 8 path segments; "
-          "ratio = peer time / lobe time (> 1: lobe faster); mean = peer image mean / lobe's")
-    print(f"{'scene':<8} {'variant':<8} {'lobe':>7} {'mitsuba llvm':>13} {'ratio':>6} {'mean':>6} "
-          f"{'mitsuba scalar':>15} {'ratio':>6} {'cycles':>7} {'ratio':>6} {'mean':>6}")
-    for e in results["scenes"]:
-        for v in e["variants"]:
-            def cell(peer):
-                p = v.get(peer)
-                return (f"{p['seconds']:.2f}", f"{p['seconds'] / v['lobe_seconds']:.2f}", f"{p['mean_ratio']:.3f}") if p else ("-", "-", "-")
-            ml, ms, cy = cell("mitsuba_llvm"), cell("mitsuba_scalar"), cell("cycles")
-            print(f"{e['scene']:<8} {v['variant']:<8} {v['lobe_seconds']:>7.2f} {ml[0]:>13} {ml[1]:>6} {ml[2]:>6} "
-                  f"{ms[0]:>15} {ms[1]:>6} {cy[0]:>7} {cy[1]:>6} {cy[2]:>6}")
-    print()
-    print(f"{'scene':<8} {'triangles':>9} {'lobe build s':>12} {'embree build s':>14} {'lobe Mrays/s 1 thread':>22} "
-          f"{'embree Mrays/s 1 thread':>24} {'hits lobe/embree':>17}")
+    if any(e["variants"] for e in results["scenes"]):
+        print(f"render seconds, {results['threads']} threads, 512x512, 64 spp, 8 path segments; "
+              "ratio = peer time / lobe time (> 1: lobe faster); mean = peer image mean / lobe's")
+        print(f"{'scene':<8} {'variant':<8} {'lobe':>7} {'mitsuba llvm':>13} {'ratio':>6} {'mean':>6} "
+              f"{'mitsuba scalar':>15} {'ratio':>6} {'cycles':>7} {'ratio':>6} {'mean':>6}")
+        for e in results["scenes"]:
+            for v in e["variants"]:
+                def cell(peer):
+                    p = v.get(peer)
+                    return (f"{p['seconds']:.2f}", f"{p['seconds'] / v['lobe_seconds']:.2f}", f"{p['mean_ratio']:.3f}") if p else ("-", "-", "-")
+                ml, ms, cy = cell("mitsuba_llvm"), cell("mitsuba_scalar"), cell("cycles")
+                print(f"{e['scene']:<8} {v['variant']:<8} {v['lobe_seconds']:>7.2f} {ml[0]:>13} {ml[1]:>6} {ml[2]:>6} "
+                      f"{ms[0]:>15} {ms[1]:>6} {cy[0]:>7} {cy[1]:>6} {cy[2]:>6}")
+        print()
+    print("incoherent rays, 1 thread; floor: ns per ray rejected at the root (set-up; for embreex also its "
+          "per-ray loop); Embree's rate as timed and net of its floor bound Embree's own from below and above")
+    print(f"{'scene':<8} {'triangles':>9} {'lobe build s':>12} {'embree build s':>14} {'lobe Mrays/s':>12} {'floor ns':>8} "
+          f"{'embree Mrays/s':>14} {'floor ns':>8} {'embree net':>10} {'lobe/embree':>11} {'hits lobe/embree':>17}")
     for e in results["scenes"]:
         b, m = e["lobe_bench"], e["embree"]
         inc = b["incoherent_1_thread"]
         print(f"{e['scene']:<8} {b['triangles']:>9} {b['build_seconds_all_threads']:>12.3f} {m['build_seconds']:>14.3f} "
-              f"{inc['mrays_per_second']:>22.2f} {m['mrays_per_second_1_thread']:>24.2f} {inc['hits']:>8}/{m['hits']:<8}")
+              f"{inc['mrays_per_second']:>12.2f} {1e3 / b['floor_1_thread']['mrays_per_second']:>8.1f} "
+              f"{m['mrays_per_second_1_thread']:>14.2f} {m['floor_ns_per_ray']:>8.1f} "
+              f"{m['mrays_per_second_net']:>10.2f} "
+              f"{inc['mrays_per_second'] / m['mrays_per_second_net']:>5.2f}-{inc['mrays_per_second'] / m['mrays_per_second_1_thread']:<5.2f} "
+              f"{inc['hits']:>8}/{m['hits']:<8}")
 
 
 if __name__ == "__main__":
