@@ -346,6 +346,8 @@ impl Packet for Triangle4 {
     fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
         Triangle4::intersect(self, positions, ray, tmax)
     }
+    // Inlined into the path loop (integrator.rs says why).
+    #[inline(always)]
     fn hit(&self, positions: &[Vec3], lane: usize, uv: Vec2) -> Hit {
         geometry::triangle_hit(self.triangle(positions, lane), uv)
     }
@@ -372,6 +374,8 @@ impl Packet for Quad4 {
     fn intersect(&self, _: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
         Quad4::intersect(self, ray, tmax)
     }
+    // Inlined into the path loop (integrator.rs says why).
+    #[inline(always)]
     fn hit(&self, _: &[Vec3], lane: usize, uv: Vec2) -> Hit {
         geometry::quad_hit(self.quad(lane), uv)
     }
@@ -631,6 +635,8 @@ impl Accel {
 
     /// Where the ray o + t·d of `isect` landed: for packed primitives from the surface
     /// coordinates their test found, as `Primitive::hit` would recompute them.
+    // Inlined into the path loop (integrator.rs says why).
+    #[inline(always)]
     pub fn hit(&self, isect: &Intersection, o: Vec3, d: Vec3) -> Hit {
         match isect.slot {
             Slot::Triangle { packet, lane } => self.triangles.packets[packet as usize].hit(&self.triangles.positions, lane as usize, isect.uv),

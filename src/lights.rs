@@ -232,6 +232,8 @@ impl Lights {
     }
 
     /// Picks a light by power with `u_pick` and a point on it with `u`, as seen from `p`.
+    // Inlined into the path loop (integrator.rs says why).
+    #[inline(always)]
     pub fn sample(&self, p: Vec3, u_pick: f32, u: Vec2) -> Option<LightSample> {
         let pick = self.pick.as_ref()?;
         let (i, _) = pick.sample_discrete(u_pick);

@@ -68,6 +68,8 @@ fn needs_tangent(m: &Material) -> bool {
 
 impl Scene {
     /// Shades the hit `isect` (at `hit`) of a ray travelling along `d`.
+    // Inlined into the path loop (integrator.rs says why).
+    #[inline(always)]
     pub fn shade(&self, isect: &Intersection, hit: Hit, d: Vec3) -> ShadingPoint {
         let shape = &self.shapes[self.accel.group(isect) as usize];
         let material = self.materials[shape.material as usize];

@@ -30,6 +30,9 @@ impl Lambert {
         BrdfEval { f: self.rd * FRAC_1_PI, pdf: cosine_hemisphere_pdf(wi.z) }
     }
 
+    // Inlined into the path loop (integrator.rs says why).
+
+    #[inline(always)]
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BrdfSample> {
         let wi = sample_cosine_hemisphere(u);
         if wo.z <= 0.0 || wi.z <= 0.0 {
