@@ -23,6 +23,8 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 OUT = os.path.join(ROOT, "target", "peers")
 LOBE = os.path.join(ROOT, "target", "release", "lobe")
 PY = sys.executable
+# Medians whose runs differ by more than this factor are flagged.
+SPREAD = 1.3
 
 
 def run_json(cmd, env=None):
@@ -102,14 +104,25 @@ def report(results):
               "ratio = peer time / lobe time (> 1: lobe faster); mean = peer image mean / lobe's")
         print(f"{'scene':<8} {'variant':<8} {'lobe':>7} {'mitsuba llvm':>13} {'ratio':>6} {'mean':>6} "
               f"{'mitsuba scalar':>15} {'ratio':>6} {'cycles':>7} {'ratio':>6} {'mean':>6}")
+        spread = []
         for e in results["scenes"]:
             for v in e["variants"]:
+                def seconds(runs, median):
+                    # Runs of one program on one scene that disagree this much are the machine
+                    # stalling, not the program: the row wants a rerun.
+                    if len(runs) > 1 and max(runs) > SPREAD * min(runs):
+                        spread.append(f"{e['scene']} {v['variant']}: " + ", ".join(f"{r:.2f}" for r in runs))
+                        return f"{median:.2f}!"
+                    return f"{median:.2f}"
                 def cell(peer):
                     p = v.get(peer)
-                    return (f"{p['seconds']:.2f}", f"{p['seconds'] / v['lobe_seconds']:.2f}", f"{p['mean_ratio']:.3f}") if p else ("-", "-", "-")
+                    return (seconds(p["runs"], p["seconds"]), f"{p['seconds'] / v['lobe_seconds']:.2f}", f"{p['mean_ratio']:.3f}") if p else ("-", "-", "-")
+                lobe = seconds(v["lobe_runs"], v["lobe_seconds"])
                 ml, ms, cy = cell("mitsuba_llvm"), cell("mitsuba_scalar"), cell("cycles")
-                print(f"{e['scene']:<8} {v['variant']:<8} {v['lobe_seconds']:>7.2f} {ml[0]:>13} {ml[1]:>6} {ml[2]:>6} "
+                print(f"{e['scene']:<8} {v['variant']:<8} {lobe:>7} {ml[0]:>13} {ml[1]:>6} {ml[2]:>6} "
                       f"{ms[0]:>15} {ms[1]:>6} {cy[0]:>7} {cy[1]:>6} {cy[2]:>6}")
+        if spread:
+            print(f"! runs more than {SPREAD}x apart (on a shared machine, most likely a stall: rerun with --only): " + "; ".join(spread))
         print()
     print("incoherent rays, 1 thread; floor: ns per ray rejected at the root (set-up; for embreex also its "
           "per-ray loop); Embree's rate as timed and net of its floor bound Embree's own from below and above")
