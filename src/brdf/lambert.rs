@@ -31,7 +31,6 @@ impl Lambert {
     }
 
     // Inlined into the path loop (integrator.rs says why).
-
     #[inline(always)]
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BrdfSample> {
         let wi = sample_cosine_hemisphere(u);
