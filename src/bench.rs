@@ -6,7 +6,7 @@
 //! figure counts traversal and intersection only.
 
 use crate::accel::{Accel, Vertices};
-use crate::geometry::Primitive;
+use crate::geometry::{Primitive, bounds_of};
 use crate::sampler::{Sampler, SamplerKind};
 use crate::render::{self, Options};
 use crate::sampling::sample_cosine_hemisphere;
@@ -182,9 +182,9 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
 /// (its set-up and the root tests), the floor under `incoherent_1_thread`. bench/peers/ times
 /// Embree on the same kind of batch.
 pub fn floor_rays(accel: &Accel, like: &[Ray]) -> Vec<Ray> {
-    let (lo, hi) = accel.primitives().map(|p| p.bounds()).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), (l, h)| (lo.min(l), hi.max(h)));
-    let o = hi + (hi - lo) + Vec3::ONE;
-    like.iter().map(|r| Ray { o, d: Vec3::ONE.normalize(), tmax: r.tmax }).collect()
+    let (lo, hi) = bounds_of(accel.primitives());
+    let (o, d) = (hi + (hi - lo) + Vec3::ONE, Vec3::ONE.normalize());
+    like.iter().map(|r| Ray { o, d, tmax: r.tmax }).collect()
 }
 
 /// Rays per second and how many rays hit something.

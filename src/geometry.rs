@@ -38,6 +38,11 @@ impl obvhs::Boundable for Primitive {
     }
 }
 
+/// The box around all of `primitives`; inverted (lower > upper) when there are none.
+pub fn bounds_of(primitives: impl IntoIterator<Item = Primitive>) -> (Vec3, Vec3) {
+    primitives.into_iter().map(|p| p.bounds()).fold((Vec3::MAX, Vec3::MIN), |(lo, hi), (l, h)| (lo.min(l), hi.max(h)))
+}
+
 impl Primitive {
     pub fn bounds(&self) -> (Vec3, Vec3) {
         match *self {

@@ -6,7 +6,7 @@ mod obj;
 
 use crate::accel::{Accel, Vertices};
 use crate::brdf::{AshikhminShirley, Lambert, Material, Sampling};
-use crate::geometry::Primitive;
+use crate::geometry::{Primitive, bounds_of};
 use crate::lights::{AreaLight, Environment, Lights};
 use anyhow::{Context, Result, anyhow, bail};
 use file::{CameraDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc, TangentDesc, TangentName};
@@ -157,7 +157,7 @@ impl Builder {
         }
         // Only quads and mesh triangles are made emitters.
         let area = self.emitters.iter().filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance)).collect();
-        let (lo, hi) = self.primitives.iter().map(Primitive::bounds).fold((Vec3::MAX, Vec3::MIN), |(a, b), (c, d)| (a.min(c), b.max(d)));
+        let (lo, hi) = bounds_of(self.primitives.iter().copied());
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
         let lights = Lights::new(area, environment, radius);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
