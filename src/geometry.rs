@@ -109,19 +109,31 @@ impl Primitive {
     }
 }
 
+/// The point of triangle `v` at barycentrics `b` = (b1, b2).
+#[inline]
+pub fn triangle_point(v: [Vec3; 3], b: Vec2) -> Vec3 {
+    v[0] * (1.0 - b.x - b.y) + v[1] * b.x + v[2] * b.y
+}
+
 /// The hit on triangle `v` at barycentrics `b` = (b1, b2).
 #[inline]
 pub fn triangle_hit(v: [Vec3; 3], b: Vec2) -> Hit {
-    let p = v[0] * (1.0 - b.x - b.y) + v[1] * b.x + v[2] * b.y;
     let magnitude = v[0].abs().max(v[1].abs()).max(v[2].abs()).max_element();
-    Hit { p, ng: (v[1] - v[0]).cross(v[2] - v[0]).normalize(), uv: b, offset: OFFSET_SCALE * magnitude }
+    Hit { p: triangle_point(v, b), ng: (v[1] - v[0]).cross(v[2] - v[0]).normalize(), uv: b, offset: OFFSET_SCALE * magnitude }
+}
+
+/// The point of the quad (corner, edge1, edge2) at (s, t).
+#[inline]
+pub fn quad_point([corner, edge1, edge2]: [Vec3; 3], st: Vec2) -> Vec3 {
+    corner + st.x * edge1 + st.y * edge2
 }
 
 /// The hit on the quad (corner, edge1, edge2) at (s, t).
 #[inline]
-pub fn quad_hit([corner, edge1, edge2]: [Vec3; 3], st: Vec2) -> Hit {
+pub fn quad_hit(q: [Vec3; 3], st: Vec2) -> Hit {
+    let [corner, edge1, edge2] = q;
     let magnitude = corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element();
-    Hit { p: corner + st.x * edge1 + st.y * edge2, ng: edge1.cross(edge2).normalize(), uv: st, offset: OFFSET_SCALE * magnitude }
+    Hit { p: quad_point(q, st), ng: edge1.cross(edge2).normalize(), uv: st, offset: OFFSET_SCALE * magnitude }
 }
 
 /// A ray with what the watertight triangle test needs of it computed once, not once per

@@ -3,7 +3,7 @@
 //! One light is picked per shading point in proportion to its power.
 
 use crate::distribution::{Distribution1D, Distribution2D};
-use crate::geometry::{Hit, Primitive, quad_hit, triangle_hit};
+use crate::geometry::{Hit, Primitive, quad_hit, quad_point, triangle_hit, triangle_point};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
 
@@ -40,12 +40,11 @@ impl AreaLight {
     /// A uniformly distributed point on the light.
     fn sample_point(&self, u: Vec2) -> Vec3 {
         match self.shape {
-            Primitive::Quad { corner, edge1, edge2 } => corner + u.x * edge1 + u.y * edge2,
-            Primitive::Triangle([a, b, c]) => {
+            Primitive::Quad { corner, edge1, edge2 } => quad_point([corner, edge1, edge2], u),
+            Primitive::Triangle(v) => {
                 // Uniform barycentrics by the square-root map.
                 let s = u.x.sqrt();
-                let (b1, b2) = (1.0 - s, u.y * s);
-                a * (1.0 - b1 - b2) + b * b1 + c * b2
+                triangle_point(v, Vec2::new(1.0 - s, u.y * s))
             }
             Primitive::Sphere { .. } | Primitive::Cylinder { .. } => unreachable!("AreaLight::new refuses them"),
         }
