@@ -3,23 +3,30 @@
 //! first-hit albedo, normal and depth for the optional EXR layers.
 
 use glam::{DVec3, Vec3};
+use rayon::prelude::*;
 
-/// Bytes the film holds per pixel (used to refuse films that cannot fit).
-pub const BYTES_PER_PIXEL: usize = 2 * 24 + 3 * 12 + 4;
+/// Bytes a render holds per pixel: the film's sums and one pass's (used to refuse films that
+/// cannot fit).
+pub const BYTES_PER_PIXEL: usize = 2 * std::mem::size_of::<PixelSums>();
 
-/// Per-pixel sums over samples: radiance, its square, and the first-hit AOVs.
-#[derive(Clone, Debug, Default)]
-pub struct Sums {
-    pub sum: Vec<DVec3>,
-    pub sum2: Vec<DVec3>,
-    pub albedo: Vec<DVec3>,
-    pub normal: Vec<DVec3>,
-    pub depth: Vec<f64>,
+/// One pixel's sums over samples: radiance, its square, and the first-hit AOVs. Kept
+/// together, so a sample touches two cache lines, not five arrays.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PixelSums {
+    pub radiance: DVec3,
+    pub radiance2: DVec3,
+    pub albedo: DVec3,
+    pub normal: DVec3,
+    pub depth: f64,
 }
 
-impl Sums {
-    fn new(n: usize) -> Self {
-        Self { sum: vec![DVec3::ZERO; n], sum2: vec![DVec3::ZERO; n], albedo: vec![DVec3::ZERO; n], normal: vec![DVec3::ZERO; n], depth: vec![0.0; n] }
+impl std::ops::AddAssign for PixelSums {
+    fn add_assign(&mut self, o: Self) {
+        self.radiance += o.radiance;
+        self.radiance2 += o.radiance2;
+        self.albedo += o.albedo;
+        self.normal += o.normal;
+        self.depth += o.depth;
     }
 }
 
@@ -30,14 +37,21 @@ pub struct Tile {
     pub y0: u32,
     pub width: u32,
     pub height: u32,
-    pub sums: Sums,
+    /// Row-major over the tile.
+    pub sums: Vec<PixelSums>,
     pub rays: u64,
     pub nonfinite: u64,
 }
 
 impl Tile {
     pub fn new(x0: u32, y0: u32, width: u32, height: u32) -> Self {
-        Self { x0, y0, width, height, sums: Sums::new((width * height) as usize), rays: 0, nonfinite: 0 }
+        Self { x0, y0, width, height, sums: vec![PixelSums::default(); (width * height) as usize], rays: 0, nonfinite: 0 }
+    }
+
+    /// Zeroes the sums and counts, to take another pass.
+    pub fn clear(&mut self) {
+        self.sums.fill(PixelSums::default());
+        (self.rays, self.nonfinite) = (0, 0);
     }
 }
 
@@ -47,44 +61,50 @@ pub struct Film {
     pub height: u32,
     /// Samples per pixel accumulated so far (every pixel has the same count).
     pub spp: u32,
-    sums: Sums,
+    /// Row-major from the top-left.
+    sums: Vec<PixelSums>,
     pub rays: u64,
     pub nonfinite: u64,
 }
 
 impl Film {
     pub fn new(width: u32, height: u32) -> Self {
-        Self { width, height, spp: 0, sums: Sums::new(width as usize * height as usize), rays: 0, nonfinite: 0 }
+        Self { width, height, spp: 0, sums: vec![PixelSums::default(); width as usize * height as usize], rays: 0, nonfinite: 0 }
     }
 
-    /// Adds a pass's tiles; the pass must cover every pixel with `pass_spp` samples.
+    /// Adds a pass's tiles, which must cover every pixel with `pass_spp` samples, laid out
+    /// in rows of equal height, row by row (as `render::tiles` makes them). Each row of
+    /// tiles goes to its own band of the film in parallel (in the caller's rayon pool): done
+    /// serially, this was the one serial part of a render (~10 ms a pass at 512²).
     pub fn add_pass(&mut self, tiles: &[Tile], pass_spp: u32) {
-        for t in tiles {
-            for y in 0..t.height {
-                for x in 0..t.width {
-                    let (i, j) = (((t.y0 + y) * self.width + t.x0 + x) as usize, (y * t.width + x) as usize);
-                    let (a, b) = (&mut self.sums, &t.sums);
-                    a.sum[i] += b.sum[j];
-                    a.sum2[i] += b.sum2[j];
-                    a.albedo[i] += b.albedo[j];
-                    a.normal[i] += b.normal[j];
-                    a.depth[i] += b.depth[j];
+        let width = self.width as usize;
+        let band = width * tiles.first().map_or(1, |t| t.height) as usize;
+        let rows: Vec<&[Tile]> = tiles.chunk_by(|a, b| a.y0 == b.y0).collect();
+        self.sums.par_chunks_mut(band).zip(rows).for_each(|(film, row)| {
+            for t in row {
+                for y in 0..t.height as usize {
+                    let (at, from) = (y * width + t.x0 as usize, y * t.width as usize);
+                    for (a, b) in film[at..at + t.width as usize].iter_mut().zip(&t.sums[from..from + t.width as usize]) {
+                        *a += *b;
+                    }
                 }
             }
+        });
+        for t in tiles {
             self.rays += t.rays;
             self.nonfinite += t.nonfinite;
         }
         self.spp += pass_spp;
     }
 
-    fn per_sample(&self, v: &[DVec3]) -> Vec<Vec3> {
+    fn per_sample(&self, v: impl Fn(&PixelSums) -> DVec3) -> Vec<Vec3> {
         let n = self.spp.max(1) as f64;
-        v.iter().map(|s| (*s / n).as_vec3()).collect()
+        self.sums.iter().map(|s| (v(s) / n).as_vec3()).collect()
     }
 
     /// The pixel estimates (means over samples), row-major from the top-left.
     pub fn mean(&self) -> Vec<Vec3> {
-        self.per_sample(&self.sums.sum)
+        self.per_sample(|s| s.radiance)
     }
 
     /// The unbiased per-sample variance of each pixel (the variance of the pixel mean is
@@ -92,23 +112,21 @@ impl Film {
     pub fn variance(&self) -> Vec<Vec3> {
         let n = self.spp as f64;
         self.sums
-            .sum
             .iter()
-            .zip(&self.sums.sum2)
-            .map(|(s, s2)| if n < 2.0 { Vec3::ZERO } else { ((*s2 - *s * *s / n) / (n - 1.0)).max(DVec3::ZERO).as_vec3() })
+            .map(|p| if n < 2.0 { Vec3::ZERO } else { ((p.radiance2 - p.radiance * p.radiance / n) / (n - 1.0)).max(DVec3::ZERO).as_vec3() })
             .collect()
     }
 
     pub fn albedo(&self) -> Vec<Vec3> {
-        self.per_sample(&self.sums.albedo)
+        self.per_sample(|s| s.albedo)
     }
 
     pub fn normal(&self) -> Vec<Vec3> {
-        self.per_sample(&self.sums.normal)
+        self.per_sample(|s| s.normal)
     }
 
     pub fn depth(&self) -> Vec<f32> {
         let n = self.spp.max(1) as f64;
-        self.sums.depth.iter().map(|d| (d / n) as f32).collect()
+        self.sums.iter().map(|s| (s.depth / n) as f32).collect()
     }
 }

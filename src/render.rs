@@ -2,7 +2,7 @@
 //! time limit or an interruption stops on a sample boundary with every pixel at the same
 //! count.
 
-use crate::film::{Film, Tile};
+use crate::film::{Film, PixelSums, Tile};
 use crate::integrator::trace;
 use crate::sampler::Sampler;
 use crate::scene::Scene;
@@ -49,9 +49,11 @@ pub(crate) fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
     out
 }
 
-fn render_tile(scene: &Scene, (x0, y0, w, h): (u32, u32, u32, u32), samples: std::ops::Range<u32>) -> Tile {
+/// Renders `samples` of every pixel of `tile` into its sums, which it clears first.
+fn render_tile(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
     let s = &scene.settings;
-    let mut tile = Tile::new(x0, y0, w, h);
+    tile.clear();
+    let (x0, y0, w, h) = (tile.x0, tile.y0, tile.width, tile.height);
     for y in 0..h {
         for x in 0..w {
             let (px, py) = (x0 + x, y0 + y);
@@ -67,16 +69,11 @@ fn render_tile(scene: &Scene, (x0, y0, w, h): (u32, u32, u32, u32), samples: std
                     tile.nonfinite += 1;
                     continue;
                 }
-                let (r, sums) = (p.radiance.as_dvec3(), &mut tile.sums);
-                sums.sum[j] += r;
-                sums.sum2[j] += r * r;
-                sums.albedo[j] += p.albedo.as_dvec3();
-                sums.normal[j] += p.normal.as_dvec3();
-                sums.depth[j] += p.depth as f64;
+                let r = p.radiance.as_dvec3();
+                tile.sums[j] += PixelSums { radiance: r, radiance2: r * r, albedo: p.albedo.as_dvec3(), normal: p.normal.as_dvec3(), depth: p.depth as f64 };
             }
         }
     }
-    tile
 }
 
 /// Renders `scene`; `progress` is told each finished tile's pixel-samples.
@@ -85,7 +82,9 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads.unwrap_or(0)).build()?;
     let start = Instant::now();
     let deadline = options.time_limit.map(|t| start + t);
-    let layout = tiles(s.width, s.height);
+    // One buffer per tile for a pass, kept across passes: allocated anew each pass, they
+    // were returned to the system and faulted back in (3 % of a render in kernel time).
+    let mut pass_tiles: Vec<Tile> = tiles(s.width, s.height).into_iter().map(|(x, y, w, h)| Tile::new(x, y, w, h)).collect();
     let mut film = Film::new(s.width, s.height);
     let stop = || {
         if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
@@ -101,25 +100,22 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     while film.spp < s.spp {
         let n = pass.min(s.spp - film.spp);
         let range = film.spp..film.spp + n;
-        let results: Vec<Option<Tile>> = pool.install(|| {
-            layout
-                .par_iter()
-                .map(|&t| {
-                    if stop().is_some() {
-                        return None;
-                    }
-                    let tile = render_tile(scene, t, range.clone());
-                    progress((t.2 * t.3 * n) as u64);
-                    Some(tile)
-                })
-                .collect()
+        let finished = pool.install(|| {
+            pass_tiles.par_iter_mut().all(|tile| {
+                if stop().is_some() {
+                    return false;
+                }
+                render_tile(scene, tile, range.clone());
+                progress((tile.width * tile.height * n) as u64);
+                true
+            })
         });
         // A pass cut short is dropped whole: every pixel keeps the same sample count.
-        let Some(tiles) = results.into_iter().collect::<Option<Vec<Tile>>>() else {
+        if !finished {
             stopped = stop();
             break;
-        };
-        film.add_pass(&tiles, n);
+        }
+        pool.install(|| film.add_pass(&pass_tiles, n));
         pass = (2 * pass).min(MAX_PASS);
         if film.spp < s.spp {
             if let Some(reason) = stop() {
