@@ -375,7 +375,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         progress(&format!("{name}: thread scaling"));
         base.push(format!("render.spp={}", plan.scaling_spp));
         let small = Scene::load(&path, &parse_overrides(&base)?)?;
-        let (t1, tn) = (path_trace(&small, 1)?.seconds, path_trace(&small, plan.threads)?.seconds);
+        let (t1, tn) = scaling_seconds(&small, plan.threads)?;
         let memory_bytes = scene.memory_bytes();
         let (bvh_nodes, packets) = scene.accel.layout();
         reports.push(Report {
@@ -407,6 +407,21 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         });
     }
     Ok(reports)
+}
+
+/// Runs of each thread count in the scaling measurement.
+const SCALING_REPEATS: u32 = 3;
+
+/// The best render time of `scene` on 1 thread and on `threads`, the two interleaved so that
+/// the machine's drift (up to 1.3× within minutes here) falls on both alike: one run of each
+/// gave one build 86–103 % on the Cornell box and 86–98 % on the bunny.
+fn scaling_seconds(scene: &Scene, threads: usize) -> Result<(f64, f64)> {
+    let (mut t1, mut tn) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..SCALING_REPEATS {
+        t1 = t1.min(path_trace(scene, 1)?.seconds);
+        tn = tn.min(path_trace(scene, threads)?.seconds);
+    }
+    Ok((t1, tn))
 }
 
 /// Segment counts of the bumpy spheres of the growth sweep: ~1k, 10k, 100k, 1M and 2M

@@ -442,8 +442,9 @@ struct BenchArgs {
     /// Samples per pixel of the path-tracing runs, instead of the scenes' own (64).
     #[arg(long)]
     spp: Option<u32>,
-    /// Samples per pixel of the thread-scaling runs.
-    #[arg(long, default_value_t = 4)]
+    /// Samples per pixel of the thread-scaling runs (best of 3 each, 1 thread and all
+    /// interleaved).
+    #[arg(long, default_value_t = 8)]
     scaling_spp: u32,
     /// Camera rays per pixel in the closest-hit and shadow ray batches.
     #[arg(long, default_value_t = 4)]
