@@ -68,13 +68,18 @@ def main():
             tag = f"{name}-{v['name']}"
             print(f"{tag}: lobe", file=sys.stderr)
             lobe_exr, stats = os.path.join(OUT, f"{tag}-lobe.exr"), os.path.join(OUT, f"{tag}-lobe.json")
-            times = []
+            # lobe's default sampler (Owen-scrambled Sobol) costs more per sample than the
+            # peers' independent one and buys less noise per sample; the independent runs
+            # time the same work as the peers do. Interleaved, so that drift falls on both.
+            times, independent = [], []
             for k in range(args.runs):
-                subprocess.run([LOBE, "render", file, "-o", lobe_exr, "--stats", stats, "--seed", str(k)] + defs,
-                               check=True, capture_output=True)
-                with open(stats) as f:
-                    times.append(json.load(f)["render_seconds"])
-            row = {"variant": v["name"], "lobe_seconds": statistics.median(times), "lobe_runs": times}
+                for sampler, out in [("sobol", times), ("independent", independent)]:
+                    subprocess.run([LOBE, "render", file, "-o", lobe_exr, "--stats", stats, "--seed", str(k),
+                                    "-D", f"render.sampler={sampler}"] + defs, check=True, capture_output=True)
+                    with open(stats) as f:
+                        out.append(json.load(f)["render_seconds"])
+            row = {"variant": v["name"], "lobe_seconds": statistics.median(times), "lobe_runs": times,
+                   "lobe_independent_seconds": statistics.median(independent), "lobe_independent_runs": independent}
             base = image_mean(lobe_exr)
             peers = [("mitsuba_llvm", [PY, "mitsuba_render.py", "llvm_ad_rgb", file], args.runs)]
             if not args.no_scalar:
@@ -101,8 +106,10 @@ def main():
 def report(results):
     if any(e["variants"] for e in results["scenes"]):
         print(f"render seconds, {results['threads']} threads, 512x512, 64 spp, 8 path segments; "
-              "ratio = peer time / lobe time (> 1: lobe faster); mean = peer image mean / lobe's")
+              "ratio = peer time / lobe time (> 1: lobe faster); mean = peer image mean / lobe's; "
+              "lobe indep: lobe with the peers' independent sampler, and Mitsuba llvm's time over it")
         print(f"{'scene':<8} {'variant':<8} {'lobe':>7} {'mitsuba llvm':>13} {'ratio':>6} {'mean':>6} "
+              f"{'lobe indep':>10} {'ratio':>6} "
               f"{'mitsuba scalar':>15} {'ratio':>6} {'cycles':>7} {'ratio':>6} {'mean':>6}")
         spread = []
         for e in results["scenes"]:
@@ -119,7 +126,14 @@ def report(results):
                     return (seconds(p["runs"], p["seconds"]), f"{p['seconds'] / v['lobe_seconds']:.2f}", f"{p['mean_ratio']:.3f}") if p else ("-", "-", "-")
                 lobe = seconds(v["lobe_runs"], v["lobe_seconds"])
                 ml, ms, cy = cell("mitsuba_llvm"), cell("mitsuba_scalar"), cell("cycles")
+                if "lobe_independent_seconds" in v:
+                    ind = seconds(v["lobe_independent_runs"], v["lobe_independent_seconds"])
+                    llvm = v.get("mitsuba_llvm")
+                    ind_ratio = f"{llvm['seconds'] / v['lobe_independent_seconds']:.2f}" if llvm else "-"
+                else:
+                    ind, ind_ratio = "-", "-"
                 print(f"{e['scene']:<8} {v['variant']:<8} {lobe:>7} {ml[0]:>13} {ml[1]:>6} {ml[2]:>6} "
+                      f"{ind:>10} {ind_ratio:>6} "
                       f"{ms[0]:>15} {ms[1]:>6} {cy[0]:>7} {cy[1]:>6} {cy[2]:>6}")
         if spread:
             print(f"! runs more than {SPREAD}x apart (on a shared machine, most likely a stall: rerun with --only): " + "; ".join(spread))
@@ -137,6 +151,8 @@ def report(results):
               f"{m['mrays_per_second_net']:>10.2f} "
               f"{inc['mrays_per_second'] / m['mrays_per_second_net']:>5.2f}-{inc['mrays_per_second'] / m['mrays_per_second_1_thread']:<5.2f} "
               f"{inc['hits']:>8}/{m['hits']:<8}")
+    print("lobe's thread scaling (lobe bench: best of 3 interleaved renders on 1 thread and on all): "
+          + ", ".join(f"{e['scene']} {100 * e['lobe_bench']['scaling_efficiency']:.1f} %" for e in results["scenes"]))
 
 
 if __name__ == "__main__":

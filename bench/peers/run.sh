@@ -2,7 +2,7 @@
 # lobe beside Mitsuba 3 (llvm_ad_rgb and scalar_rgb), Cycles (bpy) and Embree (embreex) on the
 # bench scenes, on this machine, in one run:
 #
-#   bash bench/peers/run.sh                  # everything: ~25 min on 2 cores
+#   bash bench/peers/run.sh                  # everything: ~30 min on 2 cores
 #   bash bench/peers/run.sh --only bunny --no-scalar
 #   bash bench/peers/run.sh --rays-only      # rays and BVH builds beside Embree only: ~1.5 min
 #
