@@ -1,6 +1,7 @@
 //! The acceleration structure: three 4-wide BVHs, over the triangles and over the quads
-//! (leaves of up to four, packed into SIMD lanes and tested at once) and over the spheres and
-//! cylinders (leaves of up to four, tested one by one). obvhs builds each as a binary BVH
+//! (leaves of up to eight triangles or four quads, packed four to a packet of SIMD lanes that
+//! is tested at once) and over the spheres and cylinders (leaves of up to four, tested one by
+//! one). obvhs builds each as a binary BVH
 //! (PLOC plus reinsertion); it is collapsed here into 4-wide nodes whose child boxes are
 //! tested in one SIMD step, with the children visited nearest first. obvhs's own CWBVH was
 //! the first choice and reached 0.26–0.40× Embree's incoherent ray rate (docs/performance.md):
@@ -21,9 +22,11 @@ use obvhs::ploc::PlocBuilder;
 use std::mem::MaybeUninit;
 use std::time::Instant;
 
-/// Primitives per leaf: one SIMD packet of triangles.
-const LEAF_SIZE: usize = 4;
-/// A child reference with this bit set is a leaf; bits 28–29 hold how many packets (triangles,
+/// Spheres and cylinders per leaf, tested one by one.
+const SHAPE_LEAF_SIZE: usize = 4;
+/// Packets or shapes a leaf may reference: what its size field holds.
+const LEAF_MAX: usize = 8;
+/// A child reference with this bit set is a leaf; bits 28–30 hold how many packets (triangles,
 /// quads) or shapes (spheres, cylinders) it has, less one, and the low 28 the first.
 const LEAF: u32 = 1 << 31;
 const EMPTY: u32 = u32::MAX;
@@ -95,11 +98,11 @@ impl Bvh4 {
     }
 
     /// Collapses a binary BVH with one primitive per leaf: every subtree of at most
-    /// `LEAF_SIZE` primitives becomes a leaf (siblings sharing one where they fit and
+    /// `leaf_size` primitives becomes a leaf (siblings sharing one where they fit and
     /// `merge_area` allows: see `Packet::MERGE_AREA`),
     /// made by `leaf` from the primitive indices; every other node takes the children of its
     /// larger children while they fit in four slots.
-    fn collapse(bvh2: &Bvh2, merge_area: f32, mut leaf: impl FnMut(&[u32]) -> u32) -> Self {
+    fn collapse(bvh2: &Bvh2, leaf_size: usize, merge_area: f32, mut leaf: impl FnMut(&[u32]) -> u32) -> Self {
         let nodes2 = &bvh2.nodes;
         if nodes2.is_empty() {
             return Self::empty();
@@ -118,7 +121,7 @@ impl Bvh4 {
         for &i in preorder.iter().rev() {
             count[i] = if nodes2[i].is_leaf() { nodes2[i].prim_count } else { children(i).iter().map(|&c| count[c]).sum() };
         }
-        let mut gathered = Vec::with_capacity(LEAF_SIZE);
+        let mut gathered = Vec::with_capacity(leaf_size);
         let mut make_leaf = |group: &[usize], leaf: &mut dyn FnMut(&[u32]) -> u32| {
             gathered.clear();
             let mut todo = group.to_vec();
@@ -134,7 +137,7 @@ impl Bvh4 {
             }
             leaf(&gathered)
         };
-        if count[0] as usize <= LEAF_SIZE {
+        if count[0] as usize <= leaf_size {
             return Bvh4 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0 };
         }
         // Small subtrees side by side share a leaf (first fit, largest first) when the union's
@@ -146,7 +149,7 @@ impl Bvh4 {
             for k in sorted {
                 let aabb = *nodes2[k].aabb();
                 let fits = |(n, bin, _): &&mut (u32, obvhs::aabb::Aabb, Vec<usize>)| {
-                    (*n + count[k]) as usize <= LEAF_SIZE && bin.union(&aabb).half_area() <= merge_area * (bin.half_area() + aabb.half_area())
+                    (*n + count[k]) as usize <= leaf_size && bin.union(&aabb).half_area() <= merge_area * (bin.half_area() + aabb.half_area())
                 };
                 match bins.iter_mut().find(|b| fits(b)) {
                     Some((n, bin, group)) => {
@@ -172,7 +175,7 @@ impl Bvh4 {
             depth_max = depth_max.max(depth);
             // Open subtrees too big for a leaf, largest area first, while the children still
             // fit in four slots (skipping those whose opening would not).
-            let (mut big, mut small): (Vec<usize>, Vec<usize>) = children(i).into_iter().partition(|&k| count[k] as usize > LEAF_SIZE);
+            let (mut big, mut small): (Vec<usize>, Vec<usize>) = children(i).into_iter().partition(|&k| count[k] as usize > leaf_size);
             let mut leaves = pack(&small);
             let mut tried = Vec::new();
             loop {
@@ -184,7 +187,7 @@ impl Bvh4 {
                 let k = big2.swap_remove(at);
                 let mut small2 = small.clone();
                 for c in children(k) {
-                    if count[c] as usize > LEAF_SIZE { big2.push(c) } else { small2.push(c) }
+                    if count[c] as usize > leaf_size { big2.push(c) } else { small2.push(c) }
                 }
                 let leaves2 = pack(&small2);
                 if big2.len() + leaves2.len() > 4 {
@@ -296,17 +299,20 @@ impl Bvh4 {
 /// A leaf reference's first packet or shape and its size.
 #[inline(always)]
 fn leaf_range(code: u32) -> (usize, usize) {
-    ((code & 0x0fff_ffff) as usize, ((code >> 28) & 0b11) as usize + 1)
+    ((code & 0x0fff_ffff) as usize, ((code >> 28) & 0b111) as usize + 1)
 }
 
 fn leaf_code(first: usize, size: usize) -> u32 {
-    debug_assert!(first < 1 << 28 && (1..=LEAF_SIZE).contains(&size));
+    // Below 2^28 - 1, so that no leaf of 8 reads as `EMPTY`.
+    debug_assert!(first < (1 << 28) - 1 && (1..=LEAF_MAX).contains(&size));
     LEAF | ((size as u32 - 1) << 28) | first as u32
 }
 
 /// A kind of primitive tested four at a time. `positions` are the shared vertex positions
 /// that triangle packets index (quads keep their own data and ignore them).
 trait Packet: Sized {
+    /// Primitives a leaf holds at most, in packets of four.
+    const LEAF_SIZE: usize;
     /// Sibling leaves share a packet when the union of their boxes has at most this times the
     /// sum of their areas. 1 is the surface area heuristic's own criterion (a ray meets a box
     /// with odds in proportion to its area, and a packet costs the same for one lane as for
@@ -330,6 +336,9 @@ trait Packet: Sized {
 /// and merging by the heuristic alone measured no faster on the bunny and the 2M mesh while
 /// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
 impl Packet for Triangle4 {
+    /// Two packets: against one, 17–19 % fewer bytes a triangle (fewer nodes) at the same
+    /// speed (docs/performance.md).
+    const LEAF_SIZE: usize = 8;
     const MERGE_AREA: f32 = f32::INFINITY;
     /// A mesh is one group, so its packets almost never span two: a group per packet is about
     /// 1 byte a triangle instead of 4.
@@ -357,6 +366,7 @@ impl Packet for Triangle4 {
 /// size of the Cornell box, which every ray then tested (its rays 1.25–1.3× faster with the
 /// heuristic's criterion).
 impl Packet for Quad4 {
+    const LEAF_SIZE: usize = 4;
     const MERGE_AREA: f32 = 1.0;
     /// A scene's quads are mostly a shape each (the Cornell box's 16): kept apart, every one
     /// had a packet of its own, 3 lanes of 4 wasted (mixing them: its render 1.09–1.13× faster).
@@ -410,13 +420,13 @@ impl<P: Packet> Packed<P> {
         let group = |k: u32| groups[index[k as usize] as usize];
         let (mut packets, mut info) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
         let mut lane_groups = Vec::new();
-        let mut leaf_prims = Vec::with_capacity(LEAF_SIZE);
-        let bvh = Bvh4::collapse(&build_bvh2(&kind), P::MERGE_AREA, |leaf| {
+        let mut leaf_prims = Vec::with_capacity(P::LEAF_SIZE);
+        let bvh = Bvh4::collapse(&build_bvh2(&kind), P::LEAF_SIZE, P::MERGE_AREA, |leaf| {
             leaf_prims.clear();
             leaf_prims.extend_from_slice(leaf);
             leaf_prims.sort_by_key(|&k| group(k));
             let start = packets.len();
-            for run in leaf_prims.chunk_by(|&a, &b| P::MIXES_GROUPS || group(a) == group(b)) {
+            for run in leaf_prims.chunk_by(|&a, &b| P::MIXES_GROUPS || group(a) == group(b)).flat_map(|run| run.chunks(4)) {
                 info.push(PacketInfo { first: order.len() as u32, group: group(run[0]) });
                 if P::MIXES_GROUPS {
                     lane_groups.extend(run.iter().map(|&k| group(k)));
@@ -574,7 +584,7 @@ impl Accel {
         let index = of_kind(|p| matches!(p, Primitive::Sphere { .. } | Primitive::Cylinder { .. }));
         let others: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let mut analytic = Vec::with_capacity(others.len());
-        let shapes = Bvh4::collapse(&build_bvh2(&others), 1.0, |leaf| {
+        let shapes = Bvh4::collapse(&build_bvh2(&others), SHAPE_LEAF_SIZE, 1.0, |leaf| {
             let first = analytic.len();
             analytic.extend(leaf.iter().map(|&i| others[i as usize]));
             order.extend(leaf.iter().map(|&i| index[i as usize]));
@@ -820,14 +830,14 @@ mod tests {
         }
     }
 
-    /// Nested triangles, each 1.006× the last, build a tree far deeper than the fixed traversal
+    /// Nested triangles, each 1.0012× the last, build a tree far deeper than the fixed traversal
     /// stack; traversal then takes a heap stack and stays exact.
     #[test]
     fn deep_trees_traverse_with_a_heap_stack() {
         use rand::{Rng, SeedableRng};
-        let prims: Vec<Primitive> = (0..2000)
+        let prims: Vec<Primitive> = (0..10000)
             .map(|k| {
-                let (s, z) = (1.006f32.powi(k - 1000), k as f32 * 0.003);
+                let (s, z) = (1.0012f32.powi(k - 5000), k as f32 * 0.0006);
                 Primitive::Triangle([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)])
             })
             .collect();
