@@ -83,7 +83,7 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     let start = Instant::now();
     let deadline = options.time_limit.map(|t| start + t);
     // One buffer per tile for a pass, kept across passes: allocated anew each pass, they
-    // were returned to the system and faulted back in (3 % of a render in kernel time).
+    // were returned to the system and faulted back in (kernel time 2.5 % of a 4 s render).
     let mut pass_tiles: Vec<Tile> = tiles(s.width, s.height).into_iter().map(|(x, y, w, h)| Tile::new(x, y, w, h)).collect();
     let mut film = Film::new(s.width, s.height);
     let stop = || {
