@@ -24,7 +24,8 @@ use std::time::Instant;
 
 /// Spheres and cylinders per leaf, tested one by one.
 const SHAPE_LEAF_SIZE: usize = 4;
-/// Packets or shapes a leaf may reference: what its size field holds.
+/// Packets or shapes a leaf may reference: all its size field (bits 28–30, the size less
+/// one) can hold.
 const LEAF_MAX: usize = 8;
 /// A child reference with this bit set is a leaf; bits 28–30 hold how many packets (triangles,
 /// quads) or shapes (spheres, cylinders) it has, less one, and the low 28 the first.
@@ -299,7 +300,7 @@ impl Bvh4 {
 /// A leaf reference's first packet or shape and its size.
 #[inline(always)]
 fn leaf_range(code: u32) -> (usize, usize) {
-    ((code & 0x0fff_ffff) as usize, ((code >> 28) & 0b111) as usize + 1)
+    ((code & 0x0fff_ffff) as usize, ((code >> 28) & (LEAF_MAX as u32 - 1)) as usize + 1)
 }
 
 fn leaf_code(first: usize, size: usize) -> u32 {
