@@ -70,10 +70,11 @@ def main():
             lobe_exr, stats = os.path.join(OUT, f"{tag}-lobe.exr"), os.path.join(OUT, f"{tag}-lobe.json")
             # lobe's default sampler (Owen-scrambled Sobol) costs more per sample than the
             # peers' independent one and buys less noise per sample; the independent runs
-            # time the same work as the peers do. Interleaved, so that drift falls on both.
+            # time the same work as the peers do. Interleaved, so that drift falls on both; the
+            # default's run last, so that the image the peers' means are set against is its.
             times, independent = [], []
             for k in range(args.runs):
-                for sampler, out in [("sobol", times), ("independent", independent)]:
+                for sampler, out in [("independent", independent), ("sobol", times)]:
                     subprocess.run([LOBE, "render", file, "-o", lobe_exr, "--stats", stats, "--seed", str(k),
                                     "-D", f"render.sampler={sampler}"] + defs, check=True, capture_output=True)
                     with open(stats) as f:
