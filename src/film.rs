@@ -73,9 +73,10 @@ impl Film {
     }
 
     /// Adds a pass's tiles, which must cover every pixel with `pass_spp` samples, laid out
-    /// in rows of equal height, row by row (as `render::tiles` makes them). Each row of
-    /// tiles goes to its own band of the film in parallel (in the caller's rayon pool): done
-    /// serially, this was the one serial part of a render (~10 ms a pass at 512²).
+    /// row by row with every row but the last as tall as the first (as `render::tiles` makes
+    /// them). Each row of tiles goes to its own band of the film in parallel (in the caller's
+    /// rayon pool): done serially, this was the one serial part of a render (~10 ms a pass at
+    /// 512²).
     pub fn add_pass(&mut self, tiles: &[Tile], pass_spp: u32) {
         let width = self.width as usize;
         let band = width * tiles.first().map_or(1, |t| t.height) as usize;
