@@ -297,6 +297,14 @@ impl Bvh4 {
     }
 }
 
+/// Whether a ray's origin and direction are finite. The box test's min and max pass a NaN as
+/// their other operand, so a NaN ray would enter a node's empty slots (whose codes are not
+/// leaves) instead of missing.
+#[inline(always)]
+fn finite(o: Vec3, d: Vec3) -> bool {
+    o.is_finite() && d.is_finite()
+}
+
 /// A leaf reference's first packet or shape and its size.
 #[inline(always)]
 fn leaf_range(code: u32) -> (usize, usize) {
@@ -596,9 +604,13 @@ impl Accel {
         (Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds }, order)
     }
 
-    /// The nearest intersection along o + t·d with t in (0, tmax).
+    /// The nearest intersection along o + t·d with t in (0, tmax); none for a ray with a
+    /// non-finite component.
     #[inline]
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
+        if !finite(o, d) {
+            return None;
+        }
         let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
         let mut t = tmax;
         let (mut slot, mut uv) = (None, Vec2::ZERO);
@@ -628,9 +640,13 @@ impl Accel {
         Some(Intersection { primitive, t, slot, uv })
     }
 
-    /// Whether anything lies along o + t·d for t in (0, tmax); stops at the first hit.
+    /// Whether anything lies along o + t·d for t in (0, tmax); stops at the first hit. Not for
+    /// a ray with a non-finite component.
     #[inline]
     pub fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
+        if !finite(o, d) {
+            return false;
+        }
         let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
         if self.quads.occluded(&r, &ray, tmax) {
             return true;
@@ -828,6 +844,29 @@ mod tests {
             }
             assert!(hits > 400 && blocked == hits, "{triangles} triangles: {hits} hits");
             assert!(accel.quads.packets.len() < 7, "the 7 quads of 3 groups share packets: {}", accel.quads.packets.len());
+        }
+    }
+
+    /// A ray with a NaN or infinite component hits nothing, in every kind of primitive. (NaN
+    /// passes the box tests' min/max as the other operand, so such a ray used to enter a
+    /// node's empty slots and index past the packets.)
+    #[test]
+    fn non_finite_rays_hit_nothing() {
+        use rand::SeedableRng;
+        let (prims, vertices) = random_scene(&mut rand_pcg::Pcg32::seed_from_u64(11), 200);
+        let (accel, _) = Accel::build(&prims, &vec![0; prims.len()], vertices);
+        let o = Vec3::new(0.1, 0.2, -7.0);
+        assert!(accel.intersect(o, Vec3::Z, f32::INFINITY).is_some(), "the finite ray hits");
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            for axis in 0..3 {
+                let (mut o_bad, mut d_bad) = (o, Vec3::Z);
+                o_bad[axis] = bad;
+                d_bad[axis] = bad;
+                for (o, d) in [(o_bad, Vec3::Z), (o, d_bad)] {
+                    assert!(accel.intersect(o, d, f32::INFINITY).is_none(), "{o} {d}");
+                    assert!(!accel.occluded(o, d, f32::INFINITY), "{o} {d}");
+                }
+            }
         }
     }
 
