@@ -20,14 +20,20 @@ use crate::sampler::Sampler;
 /// Interactions before Russian roulette may end a path, by default (pbrt-v4 uses the same depth).
 pub const RR_DEPTH: u32 = 3;
 
-/// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`.
+/// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`,
+/// a² / (a² + b²), written as 1 / (1 + (b/a)²): the squares themselves overflow f32 for
+/// densities above ~1.8e19, which a sharp lobe (nu = nv = 1e20) or a small light reaches,
+/// and made inf / inf = NaN.
 #[inline]
 pub fn power_heuristic(a: f32, b: f32) -> f32 {
     if a.is_infinite() {
         return 1.0;
     }
-    let (a2, b2) = (a * a, b * b);
-    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
+    if a <= 0.0 {
+        return 0.0;
+    }
+    let r = b / a;
+    1.0 / (1.0 + r * r)
 }
 
 /// One camera path's radiance, and what its first hit saw (for the AOV layers).
@@ -124,4 +130,27 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
     }
     out.radiance = l;
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::power_heuristic;
+
+    #[test]
+    fn power_heuristic_is_finite_for_any_densities() {
+        assert_eq!(power_heuristic(1.0, 1.0), 0.5);
+        assert!((power_heuristic(3.0, 1.0) - 0.9).abs() < 1e-6);
+        assert!((power_heuristic(1.0, 3.0) - 0.1).abs() < 1e-6);
+        // Densities whose squares overflow f32.
+        assert_eq!(power_heuristic(1e20, 1e20), 0.5);
+        assert!((power_heuristic(3e30, 1e30) - 0.9).abs() < 1e-6);
+        assert_eq!(power_heuristic(1e30, 1.0), 1.0);
+        assert_eq!(power_heuristic(1.0, 1e30), 0.0);
+        assert_eq!(power_heuristic(f32::MAX, f32::MAX), 0.5);
+        // A delta strategy, and one that cannot make the sample.
+        assert_eq!(power_heuristic(f32::INFINITY, 5.0), 1.0);
+        assert_eq!(power_heuristic(5.0, f32::INFINITY), 0.0);
+        assert_eq!(power_heuristic(0.0, 5.0), 0.0);
+        assert_eq!(power_heuristic(0.0, 0.0), 0.0);
+    }
 }
