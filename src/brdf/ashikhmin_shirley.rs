@@ -5,8 +5,8 @@
 //! |---|---|---|
 //! | `rs` | specular reflectance at normal incidence (RGB) | [0, 1] |
 //! | `rd` | diffuse reflectance of the substrate (RGB); 0 for metals | [0, 1] |
-//! | `nu` | Phong-like exponent along the tangent `u` (the frame's x) | >= 0 |
-//! | `nv` | Phong-like exponent along `v` (the frame's y) | >= 0 |
+//! | `nu` | Phong-like exponent along the tangent `u` (the frame's x) | [0, 1e30] |
+//! | `nv` | Phong-like exponent along `v` (the frame's y) | [0, 1e30] |
 
 use super::{BrdfEval, BrdfSample, Lobe, ParamError, Sampling, check_exponent, check_reflectance};
 use crate::sampling::{cosine_hemisphere_pdf, reflect, sample_cosine_hemisphere};
@@ -36,7 +36,7 @@ impl AshikhminShirley {
         let rd = check_reflectance("rd", rd)?;
         let nu = check_exponent("nu", nu)?;
         let nv = check_exponent("nv", nv)?;
-        // In f64 so that exponents near f32::MAX do not overflow the product.
+        // In f64, where the product of two exponents up to `MAX_EXPONENT` does not overflow.
         let spec_norm = (((nu as f64 + 1.0) * (nv as f64 + 1.0)).sqrt() / (8.0 * std::f64::consts::PI)) as f32;
         Ok(Self {
             rs,
@@ -211,7 +211,11 @@ impl AshikhminShirley {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return BrdfEval::ZERO;
         }
-        let hv = HalfVector::new(wo, wi);
+        self.eval_half(wo, wi, HalfVector::new(wo, wi), sampling)
+    }
+
+    /// `eval` with the half vector given, for wo, wi above the surface.
+    fn eval_half(&self, wo: Vec3, wi: Vec3, hv: HalfVector, sampling: Sampling) -> BrdfEval {
         let lobe_pdf = self.lobe_pdf_at(hv.h, hv.k_dot_h);
         // rho_s = F p(k2) / max(n·k1, n·k2): eq. 2 with eq. 8 factored out.
         let mut f = schlick_fresnel(self.rs, self.fresnel * hv.one_minus_k_dot_h) * (lobe_pdf / wo.z.max(wi.z));
@@ -233,15 +237,24 @@ impl AshikhminShirley {
         if wo.z <= 0.0 {
             return None;
         }
-        let (wi, lobe) = if uc < self.lobe_probability(wo.z, sampling) {
-            (reflect(wo, self.sample_half_vector(u)).normalize(), Lobe::Specular)
+        let (wi, h, lobe) = if uc < self.lobe_probability(wo.z, sampling) {
+            let h = self.sample_half_vector(u);
+            (reflect(wo, h).normalize(), Some(h), Lobe::Specular)
         } else {
-            (sample_cosine_hemisphere(u), Lobe::Diffuse)
+            (sample_cosine_hemisphere(u), None, Lobe::Diffuse)
         };
         if wi.z <= 0.0 {
             return None;
         }
-        let BrdfEval { f, pdf } = self.eval(wo, wi, sampling);
+        // A lobe sample is evaluated at the h it was drawn with, not at the h that f32 makes
+        // of wo + wi: past E ~ 1e14 the lobe is narrower than f32 resolves a direction, and
+        // the recomputed h falls outside it (f and pdf ~ 0; nu = nv = 1e18 lost a third of a
+        // mirror sphere's image). pbrt-v4's microfacet samples use their drawn normal too.
+        let mut hv = HalfVector::new(wo, wi);
+        if let Some(h) = h {
+            hv.h = h;
+        }
+        let BrdfEval { f, pdf } = self.eval_half(wo, wi, hv, sampling);
         (pdf > 0.0).then_some(BrdfSample { wi, f, pdf, lobe })
     }
 }
@@ -283,6 +296,7 @@ fn diffuse_falloff(cos: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::brdf::MAX_EXPONENT;
 
     fn metal(nu: f32, nv: f32) -> AshikhminShirley {
         AshikhminShirley::new(Vec3::splat(0.9), Vec3::ZERO, nu, nv).unwrap()
@@ -290,7 +304,7 @@ mod tests {
 
     #[test]
     fn lobe_peak_is_exactly_one_at_the_normal() {
-        for n in [0.0, 1.0, 1e3, 1e6, f32::MAX / 4.0] {
+        for n in [0.0, 1.0, 1e3, 1e6, MAX_EXPONENT] {
             assert_eq!(metal(n, n).lobe_power(Vec3::Z), 1.0);
         }
     }
@@ -308,6 +322,9 @@ mod tests {
         assert_eq!(e.to_string(), "nu = -1: expected a finite exponent >= 0");
         let e = AshikhminShirley::new(Vec3::ONE, Vec3::ZERO, 1.0, f32::NAN).unwrap_err();
         assert_eq!(e.parameter, "nv");
+        assert!(AshikhminShirley::new(Vec3::ONE, Vec3::ZERO, MAX_EXPONENT, MAX_EXPONENT).is_ok());
+        let e = AshikhminShirley::new(Vec3::ONE, Vec3::ZERO, 1.0, 1e31).unwrap_err();
+        assert_eq!(e.to_string(), "nv = 1e31: expected an exponent <= 1e30 (a sharper lobe's peak overflows f32)");
         let e = AshikhminShirley::new(Vec3::new(0.5, 1.5, 0.5), Vec3::ZERO, 1.0, 1.0).unwrap_err();
         assert_eq!(e.to_string(), "rs = [0.5, 1.5, 0.5]: expected a finite reflectance in [0, 1] per channel");
         let e = AshikhminShirley::new(Vec3::ONE, Vec3::splat(f32::INFINITY), 1.0, 1.0).unwrap_err();

@@ -157,14 +157,20 @@ fn check_reflectance(parameter: &'static str, value: Vec3) -> Result<Vec3, Param
     }
 }
 
+/// The largest Phong exponent accepted. The lobe's peak value grows as sqrt((nu+1)(nv+1))
+/// over the cosines; much above this it overflows f32 (at nu = nv = 1e38 a grazing view's
+/// peak is +Inf and its samples NaN), and every exponent past ~1e10 is already a mirror at
+/// any image resolution.
+pub const MAX_EXPONENT: f32 = 1e30;
+
 fn check_exponent(parameter: &'static str, value: f32) -> Result<f32, ParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
+    let expected = if !(value.is_finite() && value >= 0.0) {
+        "a finite exponent >= 0"
+    } else if value > MAX_EXPONENT {
+        "an exponent <= 1e30 (a sharper lobe's peak overflows f32)"
     } else {
-        Err(ParamError {
-            parameter,
-            value: value.to_string(),
-            expected: "a finite exponent >= 0",
-        })
-    }
+        return Ok(value);
+    };
+    let value = if value > MAX_EXPONENT { format!("{value:e}") } else { value.to_string() };
+    Err(ParamError { parameter, value, expected })
 }

@@ -60,3 +60,30 @@ fn f32_matches_f64_across_the_lobe() {
     assert!(checked > 100_000, "only {checked} pairs were near a lobe");
     println!("worst relative error {worst:.2e} over {checked} pairs");
 }
+
+/// Past E ~ 1e14 the lobe is narrower than f32 resolves a direction, so evaluating a sample
+/// at the half vector recomputed from wo + wi would miss it. Sampled, such a lobe is still
+/// the mirror it tends to: every lobe sample is kept (pdf > 0, finite weight) and the mean
+/// weight is the mirror's albedo, Schlick's F at the view's cosine (the mirror direction
+/// is above the horizon), to 1e-3. A mirror's weights are all that value to within the
+/// lobe's width, so the bound is on bias, not noise (measured when written: < 1e-5). The
+/// one-axis case (nu = 1e25, nv = 10) is in tests/render/stability.rs.
+#[test]
+fn lobes_narrower_than_f32_directions_sample_as_mirrors() {
+    use lobe::brdf::{MAX_EXPONENT, Sampling};
+    let mut rng = rng(17);
+    for n in [1e16, 1e20, MAX_EXPONENT] {
+        let m = super::ashikhmin_shirley(0.9, 0.0, n, n);
+        for theta in [0.0, 30.0, 60.0, 80.0] {
+            let wo = super::view(theta, 20.0);
+            let mut sum = 0.0f64;
+            for _ in 0..4096 {
+                let s = m.sample(wo, 0.5, Vec2::new(rng.random(), rng.random()), Sampling::Lobe).unwrap_or_else(|| panic!("E = {n}, θo = {theta}: sample dropped"));
+                assert!(s.pdf > 0.0 && s.weight().is_finite(), "{s:?}");
+                sum += s.weight().x as f64;
+            }
+            let mirror = 0.9 + 0.1 * (1.0 - wo.z as f64).powi(5);
+            assert!((sum / 4096.0 - mirror).abs() < 1e-3, "E = {n}, θo = {theta}: mean weight {} against {mirror}", sum / 4096.0);
+        }
+    }
+}

@@ -9,18 +9,20 @@ use rand::Rng;
 
 const STRATEGIES: [Sampling; 3] = [Sampling::Mis, Sampling::Lobe, Sampling::Cosine];
 
-fn close(a: f32, b: f32) -> bool {
-    (a - b).abs() <= 1e-5 * a.abs().max(b.abs())
-}
-
-/// A sample's value and pdf are `f` and `pdf` at its direction (to f32 rounding, 1e-5
-/// relative, since the sampled direction is renormalised), its weight is f·cos/pdf, and
+/// A sample's value and pdf are `f` and `pdf` at its direction, its weight is f·cos/pdf, and
 /// its lobe is the one the mixture picked.
+///
+/// "At its direction" to f32 rounding: a lobe sample is evaluated at the half vector it was
+/// drawn with, `eval` at the one it recomputes from wo + wi, which rounding moves by δθ ≈
+/// ε / (k·h). The lobe's value moves by E θ δθ relative, and θ ≲ 8 / √E wherever a sample
+/// lands, so the bound is 1e-5 + 8 √E ε / (k·h) (measured when written: up to 3e-5 at
+/// k·h ≥ 0.2 with E = 1000, a fifth of the bound there).
 #[test]
 fn samples_agree_with_f_and_pdf() {
     let mut rng = rng(3);
     let materials = [ashikhmin_shirley(0.05, 0.8, 400.0, 400.0), ashikhmin_shirley(0.5, 0.3, 10.0, 1000.0), lambert(0.5)];
     for m in materials {
+        let e_max = if let Material::AshikhminShirley(a) = m { a.nu().max(a.nv()) } else { 0.0 };
         for sampling in STRATEGIES {
             let mut drawn = [0usize; 2];
             for _ in 0..100_000 {
@@ -29,9 +31,11 @@ fn samples_agree_with_f_and_pdf() {
                     continue;
                 };
                 let e = m.eval(wo, s.wi, sampling);
-                assert!((s.f - e.f).abs().max_element() <= 1e-5 * e.f.max_element(), "{s:?} vs {e:?}");
+                let tol = 1e-5 + 8.0 * e_max.sqrt() * f32::EPSILON / (0.5 * (wo + s.wi).length());
+                let close = |a: f32, b: f32| (a - b).abs() <= tol * a.abs().max(b.abs());
+                assert!((s.f - e.f).abs().max_element() <= tol * e.f.max_element(), "{s:?} vs {e:?}");
                 assert!(close(s.pdf, e.pdf) && close(s.pdf, m.pdf(wo, s.wi, sampling)), "{s:?} vs {e:?}");
-                assert!((s.f - m.f(wo, s.wi)).abs().max_element() <= 1e-5 * e.f.max_element());
+                assert!((s.f - m.f(wo, s.wi)).abs().max_element() <= tol * e.f.max_element());
                 assert_eq!(s.weight(), s.f * (s.wi.z / s.pdf));
                 assert!((s.wi.length() - 1.0).abs() < 1e-5 && s.wi.z > 0.0);
                 drawn[(s.lobe == Lobe::Diffuse) as usize] += 1;
