@@ -24,8 +24,8 @@ pub struct SceneFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
-    pub position: [f32; 3],
-    pub look_at: [f32; 3],
+    pub position: [f64; 3],
+    pub look_at: [f64; 3],
     #[serde(default = "y_up")]
     pub up: [f32; 3],
     /// Full vertical field of view, degrees.
@@ -133,7 +133,7 @@ pub enum TangentName {
 #[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ShapeDesc {
     Sphere {
-        center: [f32; 3],
+        center: [f64; 3],
         radius: f32,
         material: String,
         tangent: Option<TangentDesc>,
@@ -141,7 +141,7 @@ pub enum ShapeDesc {
         tangent_rotation: f32,
     },
     Cylinder {
-        base: [f32; 3],
+        base: [f64; 3],
         axis: [f32; 3],
         radius: f32,
         material: String,
@@ -150,7 +150,7 @@ pub enum ShapeDesc {
         tangent_rotation: f32,
     },
     Quad {
-        corner: [f32; 3],
+        corner: [f64; 3],
         edge1: [f32; 3],
         edge2: [f32; 3],
         material: String,
@@ -162,7 +162,7 @@ pub enum ShapeDesc {
         file: PathBuf,
         material: Option<String>,
         #[serde(default)]
-        translate: [f32; 3],
+        translate: [f64; 3],
         #[serde(default = "one")]
         scale: f32,
         #[serde(default)]
@@ -181,5 +181,5 @@ fn one() -> f32 {
 #[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
 pub enum LightDesc {
     /// One-sided: emits toward edge1 × edge2.
-    Quad { corner: [f32; 3], edge1: [f32; 3], edge2: [f32; 3], radiance: Rgb },
+    Quad { corner: [f64; 3], edge1: [f32; 3], edge2: [f32; 3], radiance: Rgb },
 }

@@ -10,7 +10,7 @@ use crate::geometry::{Primitive, bounds_of};
 use crate::lights::{AreaLight, Environment, Lights};
 use anyhow::{Context, Result, anyhow, bail};
 use file::{CameraDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc, TangentDesc, TangentName};
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
 /// Largest film accepted: 2¹⁶ on a side and 2²⁸ pixels (the film then needs ~13 GiB).
@@ -32,7 +32,10 @@ impl Camera {
         if !(fov_y_degrees > 0.0 && fov_y_degrees < 180.0) {
             bail!("camera.fov_y = {fov_y_degrees}: expected degrees in (0, 180)");
         }
-        let forward = (look_at - position).try_normalize().ok_or_else(|| anyhow!("camera.look_at equals camera.position: expected a point to look at"))?;
+        // Scaled to its largest component first, so that a distance past 1e19 does not
+        // overflow the squared length and read as no direction at all.
+        let to = look_at - position;
+        let forward = (to / to.abs().max_element()).try_normalize().ok_or_else(|| anyhow!("camera.look_at equals camera.position: expected a point to look at"))?;
         let right = forward.cross(up).try_normalize().ok_or_else(|| anyhow!("camera.up = {up} is parallel to the view direction (or zero): expected an up vector across it"))?;
         let tan_half_fov = (0.5 * fov_y_degrees.to_radians()).tan();
         Ok(Self { position, forward, right, up: right.cross(forward), tan_half_fov })
@@ -94,6 +97,9 @@ pub struct Mesh {
 }
 
 pub struct Scene {
+    /// Where the origin of the space the scene is rendered in lies in the scene file's
+    /// coordinates: the camera's position. Every point here is relative to it (`camera`).
+    pub origin: DVec3,
     pub camera: Camera,
     pub settings: Settings,
     pub materials: Vec<Material>,
@@ -149,7 +155,7 @@ impl Builder {
         (self.materials.len() - 1) as u32
     }
 
-    fn finish(self, camera: Camera, settings: Settings, environment: Option<Environment>) -> Scene {
+    fn finish(self, origin: DVec3, camera: Camera, settings: Settings, environment: Option<Environment>) -> Scene {
         let (accel, order) = Accel::build(&self.primitives, &self.primitive_shape, self.vertices);
         let mut position = vec![0u32; order.len()];
         for (bvh_index, &original) in order.iter().enumerate() {
@@ -162,6 +168,7 @@ impl Builder {
         let lights = Lights::new(area, environment, radius);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
         Scene {
+            origin,
             camera,
             settings,
             materials: self.materials,
@@ -173,6 +180,13 @@ impl Builder {
             warnings: self.warnings,
         }
     }
+}
+
+/// A point of the scene file, in the space it is rendered in: `origin` (the camera) taken
+/// off in f64 before the point is rounded to f32.
+fn point(p: [f64; 3], origin: DVec3, key: &str) -> Result<Vec3> {
+    let v = (DVec3::from_array(p) - origin).as_vec3();
+    if v.is_finite() { Ok(v) } else { bail!("{key} = {}: expected finite numbers, within f32's range (~3e38) of camera.position", DVec3::from_array(p)) }
 }
 
 fn vec3(v: [f32; 3], key: &str) -> Result<Vec3> {
@@ -255,7 +269,7 @@ impl Scene {
     }
 
     fn from_file(file: SceneFile, dir: &Path) -> Result<Scene> {
-        let camera = camera(&file.camera)?;
+        let (camera, origin) = camera(&file.camera)?;
         let settings = settings(&file)?;
         let mut b = Builder::default();
         let mut names = std::collections::BTreeMap::new();
@@ -271,12 +285,12 @@ impl Scene {
         };
         for (i, desc) in file.shapes.iter().enumerate() {
             let key = format!("shapes[{i}]");
-            add_shape(&mut b, desc, dir, &key, &lookup).with_context(|| key.clone())?;
+            add_shape(&mut b, desc, dir, origin, &key, &lookup).with_context(|| key.clone())?;
         }
         let black = b.add_material(Material::Lambert(Lambert::new(Vec3::ZERO)?));
         for (i, LightDesc::Quad { corner, edge1, edge2, radiance: r }) in file.lights.iter().enumerate() {
             let key = format!("lights[{i}]");
-            let prim = quad(*corner, *edge1, *edge2, &key)?;
+            let prim = quad(point(*corner, origin, &format!("{key}.corner"))?, *edge1, *edge2, &key)?;
             let radiance = radiance(*r, &format!("{key}.radiance"))?;
             if radiance == Vec3::ZERO {
                 bail!("{key}.radiance is zero: expected a light that emits");
@@ -295,7 +309,7 @@ impl Scene {
                 })
             }
         };
-        Ok(b.finish(camera, settings, environment))
+        Ok(b.finish(origin, camera, settings, environment))
     }
 
     /// Bytes held by geometry, BVH and shading data.
@@ -304,8 +318,18 @@ impl Scene {
     }
 }
 
-fn camera(c: &CameraDesc) -> Result<Camera> {
-    Camera::new(vec3(c.position, "camera.position")?, vec3(c.look_at, "camera.look_at")?, vec3(c.up, "camera.up")?, c.fov_y)
+/// The camera, at the origin of the space the scene is rendered in, and where that origin
+/// lies in the scene file's coordinates. As pbrt-v4's camera-world space: f32 keeps ~7
+/// digits of a point's distance from the origin, so with the origin at the camera the
+/// precision of what it sees does not depend on how far the scene lies from the file's origin
+/// (a scene 1e5 units out lost 2.6 % of its image mean to the rounding of its geometry).
+fn camera(c: &CameraDesc) -> Result<(Camera, DVec3)> {
+    let origin = DVec3::from_array(c.position);
+    if !origin.is_finite() {
+        bail!("camera.position = {origin}: expected finite numbers");
+    }
+    let look_at = point(c.look_at, origin, "camera.look_at")?;
+    Ok((Camera::new(Vec3::ZERO, look_at, vec3(c.up, "camera.up")?, c.fov_y)?, origin))
 }
 
 fn settings(file: &SceneFile) -> Result<Settings> {
@@ -351,8 +375,8 @@ fn material(desc: &MaterialDesc) -> Result<Material> {
     })
 }
 
-fn quad(corner: [f32; 3], edge1: [f32; 3], edge2: [f32; 3], key: &str) -> Result<Primitive> {
-    let (corner, edge1, edge2) = (vec3(corner, &format!("{key}.corner"))?, vec3(edge1, &format!("{key}.edge1"))?, vec3(edge2, &format!("{key}.edge2"))?);
+fn quad(corner: Vec3, edge1: [f32; 3], edge2: [f32; 3], key: &str) -> Result<Primitive> {
+    let (edge1, edge2) = (vec3(edge1, &format!("{key}.edge1"))?, vec3(edge2, &format!("{key}.edge2"))?);
     let area = edge1.cross(edge2).length();
     if !(area > 0.0) {
         bail!("{key}: edge1 = {edge1} and edge2 = {edge2} span no area: expected two non-parallel edges");
@@ -381,13 +405,13 @@ fn rotation(degrees: f32, key: &str) -> Result<Vec2> {
     Ok(Vec2::new(c, s))
 }
 
-fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, key: &str, lookup: &dyn Fn(&str, &str) -> Result<u32>) -> Result<()> {
+fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, origin: DVec3, key: &str, lookup: &dyn Fn(&str, &str) -> Result<u32>) -> Result<()> {
     match desc {
         ShapeDesc::Sphere { center, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
             let tangent = tangent_rule(*tangent, TangentRule::Around(Vec3::Y), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
-            let prim = Primitive::Sphere { center: vec3(*center, &format!("{key}.center"))?, radius: positive(*radius, &format!("{key}.radius"))? };
+            let prim = Primitive::Sphere { center: point(*center, origin, &format!("{key}.center"))?, radius: positive(*radius, &format!("{key}.radius"))? };
             b.add(prim, shape);
         }
         ShapeDesc::Cylinder { base, axis, radius, material, tangent, tangent_rotation } => {
@@ -399,12 +423,12 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, key: &str, lookup: &
             }
             let tangent = tangent_rule(*tangent, TangentRule::Around(axis / height), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
-            let prim = Primitive::Cylinder { base: vec3(*base, &format!("{key}.base"))?, axis: axis / height, height, radius: positive(*radius, &format!("{key}.radius"))? };
+            let prim = Primitive::Cylinder { base: point(*base, origin, &format!("{key}.base"))?, axis: axis / height, height, radius: positive(*radius, &format!("{key}.radius"))? };
             b.add(prim, shape);
         }
         ShapeDesc::Quad { corner, edge1, edge2, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
-            let prim = quad(*corner, *edge1, *edge2, key)?;
+            let prim = quad(point(*corner, origin, &format!("{key}.corner"))?, *edge1, *edge2, key)?;
             let Primitive::Quad { edge1, .. } = prim else { unreachable!() };
             let tangent = tangent_rule(*tangent, TangentRule::Along(edge1.normalize()), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
@@ -413,7 +437,7 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, key: &str, lookup: &
         ShapeDesc::Mesh { file, material, translate, scale, rotate_y, tangent, tangent_rotation } => {
             let material = material.as_deref().map(|m| lookup(m, key)).transpose()?;
             let transform = obj::Transform {
-                translate: vec3(*translate, &format!("{key}.translate"))?,
+                translate: point(*translate, origin, &format!("{key}.translate"))?,
                 scale: positive(*scale, &format!("{key}.scale"))?,
                 rotate_y: *rotate_y,
             };

@@ -45,9 +45,10 @@ radiance = 5.0
 
 /// The light's contribution at one camera ray, or None where the ray misses the sphere.
 fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
-    let o = s.camera.position;
-    let b = o.dot(d);
-    let disc = b * b - (o.length_squared() - 1.0);
+    // The unit sphere is at the file's origin, `s.origin` away from the camera's.
+    let (o, oc) = (s.camera.position, s.camera.position + s.origin.as_vec3());
+    let b = oc.dot(d);
+    let disc = b * b - (oc.length_squared() - 1.0);
     if disc < 0.0 {
         return None;
     }
@@ -84,8 +85,8 @@ fn covered(s: &Scene, x: u32, y: u32) -> bool {
     (0..256).all(|k| {
         let film = Vec2::new(x as f32 + ((k % 16) as f32 + 0.5) / 16.0, y as f32 + ((k / 16) as f32 + 0.5) / 16.0);
         let d = s.camera.direction(film, SIZE, SIZE);
-        let o = s.camera.position;
-        o.dot(d).powi(2) - (o.length_squared() - 1.0) >= 0.0
+        let oc = s.camera.position + s.origin.as_vec3();
+        oc.dot(d).powi(2) - (oc.length_squared() - 1.0) >= 0.0
     })
 }
 

@@ -60,7 +60,8 @@ fn expected(scene: &lobe::scene::Scene, table: &[f64], x: u32, y: u32) -> (f64, 
         for i in 0..N {
             let film = Vec2::new(x as f32 + (i as f32 + 0.5) / N as f32, y as f32 + (j as f32 + 0.5) / N as f32);
             let d = scene.camera.direction(film, SIZE, SIZE);
-            let o = scene.camera.position;
+            // The camera seen from the unit sphere's centre, the file's origin.
+            let o = scene.camera.position + scene.origin.as_vec3();
             let b = o.dot(d);
             let disc = b * b - (o.length_squared() - 1.0);
             sum += if disc < 0.0 {

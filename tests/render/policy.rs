@@ -100,7 +100,9 @@ material = "brushed"
 translate = [10.0, 0.0, 0.0]
 "#;
     let s = Scene::parse(&text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    // Ray origins in the file's coordinates, taken to the camera-relative ones the scene is in.
     let shade_at = |o: glam::Vec3, d: glam::Vec3| {
+        let o = o - s.origin.as_vec3();
         let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
         let hit = s.accel.hit(&isect, o, d);
         s.shade(&isect, hit, d).frame

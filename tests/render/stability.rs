@@ -206,3 +206,84 @@ fn lobes_narrower_than_f32_directions_stay_mirrors() {
         assert!((mean(&film) - mean(&limit)).abs() <= allowed, "nu = {nu}, nv = {nv}: mean {} against {} (allowed {allowed})", mean(&film), mean(&limit));
     }
 }
+
+/// A scene 1e5 units from the file's origin renders as it does at the origin, because it
+/// is rendered with the camera at the origin (points read in f64 and made relative to the
+/// camera before they are rounded to f32). Rendered where they are, f32 keeps ~0.008 of
+/// such coordinates: the sphere and the tube come out faceted and the image mean moved by
+/// 2.6 % (`lobe compare`: mean bias z = −21 at 256 spp). Asserted: the two renders, same
+/// seed, differ on average by less than 1e-5 of the image mean (measured when written:
+/// bit-identical, and so at 1e6).
+#[test]
+fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
+    let dir = super::temp_dir("far");
+    std::fs::write(dir.join("tri.obj"), "v -0.5 0 0\nv 0.5 0 0\nv 0 0.8 0\nf 1 2 3\n").unwrap();
+    let at = |o: [f64; 3]| {
+        let p = |x: f64, y: f64, z: f64| format!("[{}, {}, {}]", x + o[0], y + o[1], z + o[2]);
+        let text = format!(
+            r#"
+[camera]
+position = {}
+look_at = {}
+fov_y = 30.0
+[film]
+width = 32
+height = 24
+[render]
+spp = 16
+[environment]
+radiance = 0.1
+[materials.polished]
+type = "ashikhmin-shirley"
+rs = 0.05
+rd = [0.8, 0.1, 0.1]
+nu = 400.0
+nv = 400.0
+[materials.floor]
+type = "lambert"
+rd = 0.5
+[[shapes]]
+type = "sphere"
+center = {}
+radius = 0.6
+material = "polished"
+[[shapes]]
+type = "cylinder"
+base = {}
+axis = [0.0, 1.4, 0.0]
+radius = 0.45
+material = "polished"
+[[shapes]]
+type = "mesh"
+file = "tri.obj"
+material = "floor"
+translate = {}
+[[shapes]]
+type = "quad"
+corner = {}
+edge1 = [10.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, -10.0]
+material = "floor"
+[[lights]]
+type = "quad"
+corner = {}
+edge1 = [3.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, 1.5]
+radiance = 10.0
+"#,
+            p(0.0, 1.2, 6.0),
+            p(0.0, 0.2, 0.0),
+            p(-0.7, 0.0, 0.0),
+            p(0.8, -0.6, 0.0),
+            p(0.0, -0.6, 1.0),
+            p(-5.0, -0.6, 5.0),
+            p(-1.5, 3.0, 1.0)
+        );
+        let s = lobe::scene::Scene::parse(&text, &dir.join("far.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+        render_film(&s, 2).mean()
+    };
+    let (near, far) = (at([0.0; 3]), at([1e5, 1e5, -1e5]));
+    let mean = near.iter().map(|p| p.element_sum() as f64).sum::<f64>() / near.len() as f64;
+    let diff = near.iter().zip(&far).map(|(a, b)| (*a - *b).abs().element_sum() as f64).sum::<f64>() / near.len() as f64;
+    assert!(diff < 1e-5 * mean, "mean |difference| {diff} against an image mean {mean}");
+}
