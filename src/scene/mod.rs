@@ -186,7 +186,12 @@ impl Builder {
 /// off in f64 before the point is rounded to f32.
 fn point(p: [f64; 3], origin: DVec3, key: &str) -> Result<Vec3> {
     let v = (DVec3::from_array(p) - origin).as_vec3();
-    if v.is_finite() { Ok(v) } else { bail!("{key} = {}: expected finite numbers, within f32's range (~3e38) of camera.position", DVec3::from_array(p)) }
+    if v.is_finite() {
+        return Ok(v);
+    }
+    // Huge numbers as 1e300, not their 301 digits.
+    let shown = p.map(|x| if x.abs() >= 1e16 { format!("{x:e}") } else { x.to_string() });
+    bail!("{key} = [{}]: expected finite numbers, within f32's range (~3e38) of camera.position", shown.join(", "))
 }
 
 fn vec3(v: [f32; 3], key: &str) -> Result<Vec3> {
