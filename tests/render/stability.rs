@@ -164,6 +164,16 @@ edge2 = [0.0, 1.0, 0.0]
 radiance = 50.0
 "#;
 
+/// The red channel's image mean.
+fn mean(f: &lobe::film::Film) -> f64 {
+    f.mean().iter().map(|p| p.x as f64).sum::<f64>() / f.mean().len() as f64
+}
+
+/// The standard error of `mean`, from the pixels' own variances.
+fn se(f: &lobe::film::Film) -> f64 {
+    (f.variance().iter().map(|v| v.x as f64 / f.spp as f64).sum::<f64>()).sqrt() / f.mean().len() as f64
+}
+
 /// Extreme inputs: nu = 1e5 with nv = 1, exponents 0, views at ~89.5° and a light seen in a
 /// near-mirror configuration at grazing. No NaN or Inf; every pixel bounded by the light's
 /// radiance (a pixel can't exceed what it sees reflected, Rs ≤ 1, plus the diffuse share);
@@ -172,8 +182,6 @@ radiance = 50.0
 #[test]
 fn extreme_inputs_stay_finite_bounded_and_unbiased() {
     let reference = render_film(&with(EXTREME, "mis", 2048, 99), 2);
-    let mean = |f: &lobe::film::Film| f.mean().iter().map(|p| p.x as f64).sum::<f64>() / f.mean().len() as f64;
-    let se = |f: &lobe::film::Film| (f.variance().iter().map(|v| v.x as f64 / f.spp as f64).sum::<f64>()).sqrt() / f.mean().len() as f64;
     for sampling in ["mis", "lobe", "cosine"] {
         let film = render_film(&with(EXTREME, sampling, 256, 7), 2);
         assert_eq!(film.nonfinite, 0, "{sampling}");
@@ -196,8 +204,6 @@ fn extreme_inputs_stay_finite_bounded_and_unbiased() {
 #[test]
 fn lobes_narrower_than_f32_directions_stay_mirrors() {
     let sharp = |nu: &str, nv: &str| SHARP_METAL.replace("nu = 1e4", &format!("nu = {nu}")).replace("nv = 2e4", &format!("nv = {nv}"));
-    let mean = |f: &lobe::film::Film| f.mean().iter().map(|p| p.x as f64).sum::<f64>() / f.mean().len() as f64;
-    let se = |f: &lobe::film::Film| (f.variance().iter().map(|v| v.x as f64 / f.spp as f64).sum::<f64>()).sqrt() / f.mean().len() as f64;
     for ((nu, nv), (nu_limit, nv_limit)) in [(("1e20", "1e20"), ("1e10", "1e10")), (("1e30", "1e30"), ("1e10", "1e10")), (("1e25", "10"), ("1e10", "10"))] {
         let limit = render_film(&with(&sharp(nu_limit, nv_limit), "mis", 256, 5), 2);
         let film = render_film(&with(&sharp(nu, nv), "mis", 256, 6), 2);
