@@ -313,10 +313,7 @@ impl Quad4 {
             e1: pack(&|q| q[1]),
             e2: pack(&|q| q[2]),
             n: pack(&|q| q[1].cross(q[2])),
-            w: pack(&|q| {
-                let n = q[1].cross(q[2]);
-                n / n.length_squared()
-            }),
+            w: pack(&|q| reciprocal_normal(q[1].cross(q[2]))),
         }
     }
 
@@ -405,8 +402,17 @@ fn intersect_cylinder(base: Vec3, axis: Vec3, height: f32, radius: f32, o: Vec3,
 }
 
 /// (s, t) of the point corner + q in the quad's plane: q = s·e1 + t·e2.
+/// n / |n|², the normal that turns a quad's edge cross products into its (s, t). Scaled
+/// first: |n|² itself overflows f32 once the edges pass ~1e10, which made this 0 and every
+/// point of the quad's plane read as inside it.
+fn reciprocal_normal(n: Vec3) -> Vec3 {
+    let m = n.abs().max_element();
+    let unit = n / m;
+    unit / (unit.length_squared() * m)
+}
+
 fn quad_coordinates(e1: Vec3, e2: Vec3, n: Vec3, q: Vec3) -> Vec2 {
-    let w = n / n.length_squared();
+    let w = reciprocal_normal(n);
     Vec2::new(w.dot(q.cross(e2)), w.dot(e1.cross(q)))
 }
 
@@ -457,6 +463,27 @@ mod tests {
         let h = quad.hit(o, d, 5.0);
         assert_eq!(h.ng, Vec3::Z);
         assert!((h.uv - Vec2::splat(0.5)).length() < 1e-6);
+    }
+
+    /// Quads whose edges pass ~1e10, where |e1 × e2|² overflows f32: hit inside, missed
+    /// outside, by the scalar test and the packet alike (both read 0 for the reciprocal
+    /// normal before it was scaled, and took every point of the plane for inside). From
+    /// ~1e13 the plane distance n·(corner − o) overflows too; scene files stop at
+    /// `MAX_EXTENT` long before either.
+    #[test]
+    fn huge_quads_are_hit_only_inside() {
+        for size in [1e10f32, 1e11] {
+            let q = [Vec3::new(-size, -size, 0.0), Vec3::X * 2.0 * size, Vec3::Y * 2.0 * size];
+            let quad = Primitive::Quad { corner: q[0], edge1: q[1], edge2: q[2] };
+            let packet = Quad4::new(&[q]);
+            let d = -Vec3::Z;
+            let (inside, outside) = (Ray::new(Vec3::new(0.5 * size, 0.0, size), d), Ray::new(Vec3::new(1.5 * size, 0.0, size), d));
+            assert_eq!(quad.intersect(&inside, 0.0, f32::MAX), size, "{size}");
+            assert_eq!(quad.intersect(&outside, 0.0, f32::MAX), f32::INFINITY, "{size}");
+            let (_, t, uv) = packet.intersect(&inside, f32::MAX).unwrap_or_else(|| panic!("{size}: the packet misses"));
+            assert!(t == size && (uv - Vec2::new(0.75, 0.5)).abs().max_element() < 1e-6, "{size}: {t} {uv}");
+            assert_eq!(packet.intersect(&outside, f32::MAX), None, "{size}");
+        }
     }
 
     #[test]
