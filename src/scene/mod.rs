@@ -182,16 +182,34 @@ impl Builder {
     }
 }
 
+/// How far from the camera a scene may reach, per coordinate (points, edges, radii, mesh
+/// vertices). lobe's geometry is f32 and its tests multiply coordinates: the default scene
+/// scaled up renders the same image to 4e8 and not at 1e9 (normals of cross products
+/// overflow from ~1e10), so this leaves a margin of 40.
+pub const MAX_EXTENT: f32 = 1e7;
+
 /// A point of the scene file, in the space it is rendered in: `origin` (the camera) taken
-/// off in f64 before the point is rounded to f32.
-fn point(p: [f64; 3], origin: DVec3, key: &str) -> Result<Vec3> {
+/// off in f64 before the point is rounded to f32. A point of the geometry (`reach`) must lie
+/// within `MAX_EXTENT` of the camera; the camera's target only within f32's range.
+fn point(p: [f64; 3], origin: DVec3, reach: f32, key: &str) -> Result<Vec3> {
     let v = (DVec3::from_array(p) - origin).as_vec3();
-    if v.is_finite() {
+    if v.is_finite() && v.abs().max_element() <= reach {
         return Ok(v);
     }
     // Huge numbers as 1e300, not their 301 digits.
     let shown = p.map(|x| if x.abs() >= 1e16 { format!("{x:e}") } else { x.to_string() });
-    bail!("{key} = [{}]: expected finite numbers, within f32's range (~3e38) of camera.position", shown.join(", "))
+    bail!("{key} = [{}]: expected finite numbers within {reach:e} of camera.position (lobe's geometry is f32)", shown.join(", "))
+}
+
+/// A sphere's or cylinder's radius: positive and at most `MAX_EXTENT`.
+fn radius_of(r: f32, key: &str) -> Result<f32> {
+    let r = positive(r, &format!("{key}.radius"))?;
+    if r <= MAX_EXTENT { Ok(r) } else { bail!("{key}.radius = {r:.3e}: expected at most {MAX_EXTENT:e} (lobe's geometry is f32)") }
+}
+
+/// An edge or axis: finite and at most `MAX_EXTENT` in every component.
+fn extent(v: Vec3, key: &str) -> Result<Vec3> {
+    if v.is_finite() && v.abs().max_element() <= MAX_EXTENT { Ok(v) } else { bail!("{key} = {v}: expected finite numbers of at most {MAX_EXTENT:e} (lobe's geometry is f32)") }
 }
 
 fn vec3(v: [f32; 3], key: &str) -> Result<Vec3> {
@@ -295,7 +313,7 @@ impl Scene {
         let black = b.add_material(Material::Lambert(Lambert::new(Vec3::ZERO)?));
         for (i, LightDesc::Quad { corner, edge1, edge2, radiance: r }) in file.lights.iter().enumerate() {
             let key = format!("lights[{i}]");
-            let prim = quad(point(*corner, origin, &format!("{key}.corner"))?, *edge1, *edge2, &key)?;
+            let prim = quad(point(*corner, origin, MAX_EXTENT, &format!("{key}.corner"))?, *edge1, *edge2, &key)?;
             let radiance = radiance(*r, &format!("{key}.radiance"))?;
             if radiance == Vec3::ZERO {
                 bail!("{key}.radiance is zero: expected a light that emits");
@@ -333,7 +351,7 @@ fn camera(c: &CameraDesc) -> Result<(Camera, DVec3)> {
     if !origin.is_finite() {
         bail!("camera.position = {origin}: expected finite numbers");
     }
-    let look_at = point(c.look_at, origin, "camera.look_at")?;
+    let look_at = point(c.look_at, origin, f32::MAX, "camera.look_at")?;
     Ok((Camera::new(Vec3::ZERO, look_at, vec3(c.up, "camera.up")?, c.fov_y)?, origin))
 }
 
@@ -381,7 +399,7 @@ fn material(desc: &MaterialDesc) -> Result<Material> {
 }
 
 fn quad(corner: Vec3, edge1: [f32; 3], edge2: [f32; 3], key: &str) -> Result<Primitive> {
-    let (edge1, edge2) = (vec3(edge1, &format!("{key}.edge1"))?, vec3(edge2, &format!("{key}.edge2"))?);
+    let (edge1, edge2) = (extent(Vec3::from_array(edge1), &format!("{key}.edge1"))?, extent(Vec3::from_array(edge2), &format!("{key}.edge2"))?);
     let area = edge1.cross(edge2).length();
     if !(area > 0.0) {
         bail!("{key}: edge1 = {edge1} and edge2 = {edge2} span no area: expected two non-parallel edges");
@@ -416,24 +434,24 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, origin: DVec3, key: 
             let material = lookup(material, key)?;
             let tangent = tangent_rule(*tangent, TangentRule::Around(Vec3::Y), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
-            let prim = Primitive::Sphere { center: point(*center, origin, &format!("{key}.center"))?, radius: positive(*radius, &format!("{key}.radius"))? };
+            let prim = Primitive::Sphere { center: point(*center, origin, MAX_EXTENT, &format!("{key}.center"))?, radius: radius_of(*radius, key)? };
             b.add(prim, shape);
         }
         ShapeDesc::Cylinder { base, axis, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
-            let axis = vec3(*axis, &format!("{key}.axis"))?;
+            let axis = extent(Vec3::from_array(*axis), &format!("{key}.axis"))?;
             let height = axis.length();
             if !(height > 0.0) {
                 bail!("{key}.axis is zero: expected the vector from the bottom centre to the top centre");
             }
             let tangent = tangent_rule(*tangent, TangentRule::Around(axis / height), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
-            let prim = Primitive::Cylinder { base: point(*base, origin, &format!("{key}.base"))?, axis: axis / height, height, radius: positive(*radius, &format!("{key}.radius"))? };
+            let prim = Primitive::Cylinder { base: point(*base, origin, MAX_EXTENT, &format!("{key}.base"))?, axis: axis / height, height, radius: radius_of(*radius, key)? };
             b.add(prim, shape);
         }
         ShapeDesc::Quad { corner, edge1, edge2, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
-            let prim = quad(point(*corner, origin, &format!("{key}.corner"))?, *edge1, *edge2, key)?;
+            let prim = quad(point(*corner, origin, MAX_EXTENT, &format!("{key}.corner"))?, *edge1, *edge2, key)?;
             let Primitive::Quad { edge1, .. } = prim else { unreachable!() };
             let tangent = tangent_rule(*tangent, TangentRule::Along(edge1.normalize()), key)?;
             let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
@@ -442,7 +460,7 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, origin: DVec3, key: 
         ShapeDesc::Mesh { file, material, translate, scale, rotate_y, tangent, tangent_rotation } => {
             let material = material.as_deref().map(|m| lookup(m, key)).transpose()?;
             let transform = obj::Transform {
-                translate: point(*translate, origin, &format!("{key}.translate"))?,
+                translate: point(*translate, origin, MAX_EXTENT, &format!("{key}.translate"))?,
                 scale: positive(*scale, &format!("{key}.scale"))?,
                 rotate_y: *rotate_y,
             };

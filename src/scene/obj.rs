@@ -9,7 +9,7 @@
 use super::{Builder, Mesh, Shape, TangentRule};
 use crate::brdf::{AshikhminShirley, Lambert, Material};
 use anyhow::{Context, Result, anyhow, bail};
-use glam::{Quat, Vec2, Vec3};
+use glam::{DVec3, Quat, Vec2, Vec3};
 use std::path::Path;
 
 pub struct Transform {
@@ -166,6 +166,16 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
             bail!("{}: object `{}`: vertex {} is not finite", path.display(), model.name, i + 1);
         }
+        if let Some(i) = positions.iter().position(|p| p.abs().max_element() > super::MAX_EXTENT) {
+            bail!(
+                "{}: object `{}`: vertex {} lies {:.3e} from the camera, transformed: expected at most {:e} (lobe's geometry is f32)",
+                path.display(),
+                model.name,
+                i + 1,
+                positions[i].abs().max_element(),
+                super::MAX_EXTENT
+            );
+        }
         let mut normals: Vec<Vec3> = mesh.normals.chunks_exact(3).map(|n| (q * Vec3::new(n[0], n[1], n[2])).normalize_or_zero()).collect();
         if normals.len() != positions.len() || normals.iter().any(|n| *n == Vec3::ZERO) {
             normals.clear(); // flat shading
@@ -250,9 +260,11 @@ fn permute<T: Copy>(values: Vec<T>, order: &[u32]) -> Vec<T> {
 /// wide as the mesh's bounding sphere; an environment of 0.1.
 pub fn default_scene(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<super::Scene> {
     let (models, _) = read(path)?;
-    let (mut lo, mut hi) = (Vec3::MAX, Vec3::MIN);
+    // In f64: framing a mesh whose coordinates reach ~1e30 squares them, and an f32 overflow
+    // there wrote NaN into the scene text.
+    let (mut lo, mut hi) = (DVec3::MAX, DVec3::MIN);
     for p in models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3)) {
-        let p = Vec3::new(p[0], p[1], p[2]);
+        let p = Vec3::new(p[0], p[1], p[2]).as_dvec3();
         if p.is_finite() {
             (lo, hi) = (lo.min(p), hi.max(p));
         }
@@ -262,19 +274,29 @@ pub fn default_scene(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> R
     }
     let center = 0.5 * (lo + hi);
     let radius = (0.5 * (hi - lo).length()).max(1e-6);
-    let fov = 35.0f32;
-    let eye = center + Vec3::new(0.0, 0.35, 1.0).normalize() * (1.15 * radius / (0.5 * fov.to_radians()).sin());
-    let light_center = center + Vec3::new(0.0, 2.0, 1.5) * radius;
+    let fov = 35.0f64;
+    let eye = center + DVec3::new(0.0, 0.35, 1.0).normalize() * (1.15 * radius / (0.5 * fov.to_radians()).sin());
+    let light_center = center + DVec3::new(0.0, 2.0, 1.5) * radius;
     let facing = (center - light_center).normalize();
-    let e1 = Vec3::X * radius;
+    // The farthest this framing puts the mesh's box or the light from the camera.
+    let reach = (hi - eye).abs().max((lo - eye).abs()).max((light_center - eye).abs() + radius).max_element();
+    if reach > super::MAX_EXTENT as f64 {
+        bail!(
+            "{}: the mesh is {:.3e} across, and framed by the default camera it would reach {reach:.3e} from it: expected at most {:e} (lobe's geometry is f32)",
+            path.display(),
+            2.0 * radius,
+            super::MAX_EXTENT
+        );
+    }
+    let e1 = DVec3::X * radius;
     let e2 = facing.cross(e1).normalize() * radius; // e1 × e2 points along `facing`
     let corner = light_center - 0.5 * (e1 + e2);
     let abs = std::fs::canonicalize(path).with_context(|| format!("cannot resolve {}", path.display()))?;
     let text = format!(
         r#"
 [camera]
-position = [{}, {}, {}]
-look_at = [{}, {}, {}]
+position = [{:?}, {:?}, {:?}]
+look_at = [{:?}, {:?}, {:?}]
 fov_y = {fov}
 [film]
 width = 512
@@ -286,14 +308,14 @@ type = "mesh"
 file = {:?}
 [[lights]]
 type = "quad"
-corner = [{}, {}, {}]
-edge1 = [{}, {}, {}]
-edge2 = [{}, {}, {}]
+corner = [{:?}, {:?}, {:?}]
+edge1 = [{:?}, {:?}, {:?}]
+edge2 = [{:?}, {:?}, {:?}]
 radiance = 15.0
 "#,
         eye.x, eye.y, eye.z, center.x, center.y, center.z, abs.display().to_string(), corner.x, corner.y, corner.z, e1.x, e1.y, e1.z, e2.x, e2.y, e2.z
     );
-    let table: toml::Table = toml::from_str(&text).expect("the default scene is valid TOML");
+    let table: toml::Table = toml::from_str(&text).map_err(|e| anyhow!("{}: cannot frame the mesh in a default scene: {e}", path.display()))?;
     let file = super::file_with_overrides(table, overrides, &format!("{} (default scene after -D overrides)", path.display()))?;
     super::Scene::from_file(file, Path::new(".")).with_context(|| format!("{}", path.display()))
 }

@@ -213,21 +213,15 @@ fn lobes_narrower_than_f32_directions_stay_mirrors() {
     }
 }
 
-/// A scene 1e5 units from the file's origin renders as it does at the origin, because it
-/// is rendered with the camera at the origin (points read in f64 and made relative to the
-/// camera before they are rounded to f32). Rendered where they are, f32 keeps ~0.008 of
-/// such coordinates: the sphere and the tube come out faceted and the image mean moved by
-/// 2.6 % (`lobe compare`: mean bias z = −21 at 256 spp). Asserted: the two renders, same
-/// seed, differ on average by less than 1e-5 of the image mean (measured when written:
-/// bit-identical, and so at 1e6).
-#[test]
-fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
-    let dir = super::temp_dir("far");
+/// The default scene's shapes (sphere, tube, a mesh triangle, floor, light) moved by `offset`
+/// and scaled by `scale` about the file's origin, camera included: rendered, its film.
+fn placed(offset: [f64; 3], scale: f64) -> lobe::film::Film {
+    let dir = super::temp_dir("placed");
     std::fs::write(dir.join("tri.obj"), "v -0.5 0 0\nv 0.5 0 0\nv 0 0.8 0\nf 1 2 3\n").unwrap();
-    let at = |o: [f64; 3]| {
-        let p = |x: f64, y: f64, z: f64| format!("[{}, {}, {}]", x + o[0], y + o[1], z + o[2]);
-        let text = format!(
-            r#"
+    let p = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x * scale + offset[0], y * scale + offset[1], z * scale + offset[2]);
+    let v = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x * scale, y * scale, z * scale);
+    let text = format!(
+        r#"
 [camera]
 position = {}
 look_at = {}
@@ -251,45 +245,81 @@ rd = 0.5
 [[shapes]]
 type = "sphere"
 center = {}
-radius = 0.6
+radius = {:?}
 material = "polished"
 [[shapes]]
 type = "cylinder"
 base = {}
-axis = [0.0, 1.4, 0.0]
-radius = 0.45
+axis = {}
+radius = {:?}
 material = "polished"
 [[shapes]]
 type = "mesh"
 file = "tri.obj"
 material = "floor"
 translate = {}
+scale = {:?}
 [[shapes]]
 type = "quad"
 corner = {}
-edge1 = [10.0, 0.0, 0.0]
-edge2 = [0.0, 0.0, -10.0]
+edge1 = {}
+edge2 = {}
 material = "floor"
 [[lights]]
 type = "quad"
 corner = {}
-edge1 = [3.0, 0.0, 0.0]
-edge2 = [0.0, 0.0, 1.5]
+edge1 = {}
+edge2 = {}
 radiance = 10.0
 "#,
-            p(0.0, 1.2, 6.0),
-            p(0.0, 0.2, 0.0),
-            p(-0.7, 0.0, 0.0),
-            p(0.8, -0.6, 0.0),
-            p(0.0, -0.6, 1.0),
-            p(-5.0, -0.6, 5.0),
-            p(-1.5, 3.0, 1.0)
-        );
-        let s = lobe::scene::Scene::parse(&text, &dir.join("far.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
-        render_film(&s, 2).mean()
-    };
-    let (near, far) = (at([0.0; 3]), at([1e5, 1e5, -1e5]));
-    let mean = near.iter().map(|p| p.element_sum() as f64).sum::<f64>() / near.len() as f64;
-    let diff = near.iter().zip(&far).map(|(a, b)| (*a - *b).abs().element_sum() as f64).sum::<f64>() / near.len() as f64;
+        p(0.0, 1.2, 6.0),
+        p(0.0, 0.2, 0.0),
+        p(-0.7, 0.0, 0.0),
+        0.6 * scale,
+        p(0.8, -0.6, 0.0),
+        v(0.0, 1.4, 0.0),
+        0.45 * scale,
+        p(0.0, -0.6, 1.0),
+        scale,
+        p(-5.0, -0.6, 5.0),
+        v(10.0, 0.0, 0.0),
+        v(0.0, 0.0, -10.0),
+        p(-1.5, 3.0, 1.0),
+        v(3.0, 0.0, 0.0),
+        v(0.0, 0.0, 1.5)
+    );
+    let s = lobe::scene::Scene::parse(&text, &dir.join("placed.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    render_film(&s, 2)
+}
+
+/// Mean over the pixels of |a − b| summed over channels, against a's image mean.
+fn mean_abs_difference(a: &lobe::film::Film, b: &lobe::film::Film) -> (f64, f64) {
+    let (a, b) = (a.mean(), b.mean());
+    let mean = a.iter().map(|p| p.element_sum() as f64).sum::<f64>() / a.len() as f64;
+    (a.iter().zip(&b).map(|(x, y)| (*x - *y).abs().element_sum() as f64).sum::<f64>() / a.len() as f64, mean)
+}
+
+/// A scene 1e5 units from the file's origin renders as it does at the origin, because it
+/// is rendered with the camera at the origin (points read in f64 and made relative to the
+/// camera before they are rounded to f32). Rendered where they are, f32 keeps ~0.008 of
+/// such coordinates: the sphere and the tube come out faceted and the image mean moved by
+/// 2.6 % (`lobe compare`: mean bias z = −21 at 256 spp). Asserted: the two renders, same
+/// seed, differ on average by less than 1e-5 of the image mean (measured when written:
+/// bit-identical, and so at 1e6).
+#[test]
+fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
+    let (diff, mean) = mean_abs_difference(&placed([0.0; 3], 1.0), &placed([1e5, 1e5, -1e5], 1.0));
+    assert!(diff < 1e-5 * mean, "mean |difference| {diff} against an image mean {mean}");
+}
+
+/// The largest scene `MAX_EXTENT` admits renders as the same scene at unit size: scaled by
+/// 2¹⁹ (its floor's edges 5.2e6, against the bound of 1e7), so that f32 arithmetic scales
+/// exactly. Asserted as above: the mean |difference| below 1e-5 of the image mean (measured
+/// when written: bit-identical). At 2²⁰ the floor is refused; the bound leaves a margin of
+/// 40 below where this scene first renders wrong (~1e9, `MAX_EXTENT`'s comment).
+#[test]
+fn the_largest_scene_admitted_renders_as_at_unit_size() {
+    let scale = (1u32 << 19) as f64;
+    let (diff, mean) = mean_abs_difference(&placed([0.0; 3], 1.0), &placed([0.0; 3], scale));
     assert!(diff < 1e-5 * mean, "mean |difference| {diff} against an image mean {mean}");
 }
