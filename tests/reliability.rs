@@ -205,6 +205,24 @@ fn every_bad_input_is_refused_clearly_and_leaves_nothing_behind() {
     }
 }
 
+/// An OBJ rendered on its own is framed by a default camera and light; one too large for
+/// that framing to stay within `MAX_EXTENT` (here 2e30 across, whose framing overflowed f32
+/// and panicked on the NaN it wrote into the default scene) is refused by name, writing
+/// nothing. One just inside renders.
+#[test]
+fn an_obj_too_large_to_frame_is_refused() {
+    let dir = scratch("huge-obj");
+    std::fs::write(dir.join("huge.obj"), "v 1e30 0 0\nv -1e30 0 0\nv 0 1e30 0\nf 1 2 3\n").unwrap();
+    std::fs::write(dir.join("small.obj"), "v 1e5 0 0\nv -1e5 0 0\nv 0 1e5 0\nf 1 2 3\n").unwrap();
+    let o = lobe(&dir, &["render", "huge.obj", "-o", "out.exr", "--spp", "1", "--width", "8", "--height", "8"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("huge.obj: the mesh is 2.236e30 across") && stderr.contains("expected at most 1e7") && !stderr.contains("panicked"), "{stderr}");
+    assert!(!dir.join("out.exr").exists());
+    let o = lobe(&dir, &["render", "small.obj", "-o", "out.exr", "--spp", "1", "--width", "8", "--height", "8"]);
+    assert!(o.status.success() && dir.join("out.exr").exists(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// Degenerate triangles and a missing MTL are warnings: counted, named, and the render goes on.
 #[test]
 fn degenerate_triangles_and_a_missing_mtl_are_warnings() {
