@@ -104,7 +104,7 @@ enum Command {
         #[arg(short = 'D', value_name = "KEY=VALUE")]
         define: Vec<String>,
         /// Seed of every render.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = seed_parser())]
         seed: u64,
     },
     /// Measure or draw an Ashikhmin–Shirley BRDF.
@@ -162,7 +162,7 @@ struct RenderArgs {
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(Sampling::names()))]
     sampling: Option<String>,
     /// Random seed (overrides render.seed).
-    #[arg(long)]
+    #[arg(long, value_parser = seed_parser())]
     seed: Option<u64>,
     /// Worker threads; default: one per core. The image is identical for any count.
     #[arg(long)]
@@ -265,6 +265,12 @@ fn view_direction(theta: f64, phi: f64) -> Result<Vec3> {
     Ok(direction_from_degrees(theta, phi))
 }
 
+/// A seed as the scene file can hold it: TOML integers stop at 2⁶³ − 1, and a larger one
+/// passed on as an override wrapped to a negative number and a confusing error.
+fn seed_parser() -> impl clap::builder::TypedValueParser<Value = u64> {
+    clap::value_parser!(u64).range(0..=i64::MAX as u64)
+}
+
 fn render(args: RenderArgs) -> Result<()> {
     let mut overrides = scene::parse_overrides(&args.define)?;
     let flag = |key: &str, value: toml::Value| (key.split('.').map(str::to_owned).collect::<Vec<_>>(), value);
@@ -281,6 +287,9 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     if args.threads == Some(0) {
         bail!("--threads 0: expected at least 1");
+    }
+    if !args.exposure.is_finite() {
+        bail!("--exposure {}: expected a finite number of stops", args.exposure);
     }
     let output = args.output.clone().unwrap_or_else(|| {
         PathBuf::from(args.scene.file_stem().unwrap_or_default()).with_extension("exr")

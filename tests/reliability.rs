@@ -170,6 +170,9 @@ fn cases() -> Vec<Case> {
         args(&["-D", "render.spp=many"], "spp", 1),
         args(&["--threads", "0"], "--threads 0: expected at least 1", 1),
         args(&["--time-limit", "-1"], "--time-limit -1: expected a positive number of seconds", 1),
+        args(&["--exposure", "nan"], "--exposure NaN: expected a finite number of stops", 1),
+        args(&["--seed", "18446744073709551615"], "18446744073709551615 is not in 0..=9223372036854775807", 2),
+        args(&["--width", "65537"], "film is 65537×12: too large; expected at most 65536 pixels a side", 1),
         args(&["--spp", "lots"], "invalid value 'lots' for '--spp <SPP>'", 2),
         args(&["--sampling", "fast"], "invalid value 'fast' for '--sampling <SAMPLING>'", 2),
     ]

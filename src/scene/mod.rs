@@ -382,7 +382,10 @@ pub fn check_resolution(w: u32, h: u32) -> Result<()> {
     if w == 0 || h == 0 {
         bail!("film is {w}×{h}: expected a width and height of at least 1");
     }
-    if w > MAX_SIDE || h > MAX_SIDE || w as u64 * h as u64 > MAX_PIXELS {
+    if w > MAX_SIDE || h > MAX_SIDE {
+        bail!("film is {w}×{h}: too large; expected at most {MAX_SIDE} pixels a side");
+    }
+    if w as u64 * h as u64 > MAX_PIXELS {
         bail!(
             "film is {w}×{h}: too large (the film alone would need {:.1} GiB); expected at most {MAX_SIDE} a side and {MAX_PIXELS} pixels",
             (w as f64 * h as f64 * crate::film::BYTES_PER_PIXEL as f64) / (1u64 << 30) as f64
