@@ -1,5 +1,7 @@
 //! The scene file, as serde reads it: a published interface (README, "Scene files").
-//! Every table denies unknown keys; defaults are the documented ones.
+//! Every table denies unknown keys; defaults are the documented ones. Points (positions,
+//! corners, centres, bases, mesh translations) are read in f64, to be made relative to the
+//! camera before they are rounded to f32 (`Scene::origin`); vectors and lengths are f32.
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
