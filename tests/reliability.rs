@@ -139,6 +139,8 @@ fn cases() -> Vec<Case> {
         obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1", "tri.obj"),
         obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nf 1 2 9\n", "tri.obj: not a readable OBJ"),
         obj(b"v nan -1 -2\nv 1 -1 -2\nv 0 1 -2\nf 1 2 3\n", "tri.obj: object `unnamed_object`: vertex 1 is not finite"),
+        obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nvn 0 0 1\nvn nan 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n", "tri.obj: object `unnamed_object`: the normal of vertex 2 is not finite"),
+        obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nvt 0 0\nvt 1 0\nvt 0 inf\nf 1/1 2/2 3/3\n", "tri.obj: object `unnamed_object`: the texture coordinate of vertex 3 is not finite"),
         Case {
             scene: GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
             files: vec![("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()), ("tri.mtl", b"newmtl x\nKd 0 1\n".to_vec())],

@@ -176,6 +176,13 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
                 super::MAX_EXTENT
             );
         }
+        // As positions must be: a NaN normal had flat-shaded the whole mesh without a word,
+        // and a NaN texture coordinate silently dropped its UV tangents.
+        for (what, values, width) in [("normal", &mesh.normals, 3), ("texture coordinate", &mesh.texcoords, 2)] {
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                bail!("{}: object `{}`: the {what} of vertex {} is not finite", path.display(), model.name, i / width + 1);
+            }
+        }
         let mut normals: Vec<Vec3> = mesh.normals.chunks_exact(3).map(|n| (q * Vec3::new(n[0], n[1], n[2])).normalize_or_zero()).collect();
         if normals.len() != positions.len() || normals.iter().any(|n| *n == Vec3::ZERO) {
             normals.clear(); // flat shading
