@@ -2,7 +2,9 @@
 //! object sees only the environment, so each pixel's expectation is the directional albedo
 //! of the material at that pixel's view direction — given independently by the quadrature
 //! of `lobe::albedo`. Checked per pixel (z-test with the render's own variance,
-//! Šidák-corrected over the pixels) and over the whole image (mean-bias z-score).
+//! Šidák-corrected over the pixels) and over the whole image (mean-bias z-score). The
+//! sphere's albedo depends on the view's angle alone, so anisotropic lobes get a quad seen
+//! from one direction at a time, against the quadrature at that direction.
 
 use super::{render_film, scene, z_threshold};
 use glam::{Vec2, Vec3};
@@ -180,4 +182,66 @@ fn sobol_is_unbiased_and_beats_independent_samples() {
     let mse = |rs: &[(f64, f64)]| rs.iter().map(|r| r.1).sum::<f64>() / rs.len() as f64;
     let (mse_sobol, mse_independent) = (mse(&sobol), mse(&independent));
     assert!(mse_sobol < 0.7 * mse_independent, "per-pixel MSE: Sobol {mse_sobol:.3e}, independent {mse_independent:.3e}");
+}
+
+/// Anisotropy against the quadrature: a quad of an anisotropic metal (nu = 10 across its
+/// tangent, nv = 1000 along v), alone in the environment of 1 and seen from far away through
+/// a 0.05° field of view, so that every pixel sees it from one direction (θ, φ) in its frame.
+/// Each pixel's expectation is then the directional albedo there, which at θ = 60° runs from
+/// 0.602 (φ = 0) to 0.743 (φ = 90°): with nu and nv swapped (or the frame turned by 90°) the
+/// renders are 20–270 standard errors off at four of the five views (φ = 45° cannot tell).
+/// Asserted: the image mean within 4 standard errors (the pixels' own variances) of the
+/// quadrature, plus its error estimate. The view's spread (±0.025°) moves the albedo by
+/// < 1e-5, below the standard errors (5e-4–1.2e-3). Measured when written, over 24 seeds at
+/// (60°, 0°) and (85°, 30°): combined z = 0.20 and 0.52, the z's spread 1.25 and 1.06. (For a
+/// metal the mixture is lobe sampling, so one strategy is rendered.)
+#[test]
+fn furnace_anisotropic_quad_matches_the_quadrature_at_every_azimuth() {
+    let material = "type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 10.0\nnv = 1000.0";
+    for (theta, phi) in [(60.0, 0.0), (60.0, 90.0), (60.0, 45.0), (85.0, 30.0), (30.0, 70.0)] {
+        let wo = lobe::albedo::direction_from_degrees(theta, phi);
+        let text = format!(
+            r#"
+[camera]
+position = [{}, {}, {}]
+look_at = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, 1.0]
+fov_y = 0.05
+[film]
+width = 8
+height = 8
+[render]
+spp = 2048
+max_bounces = 1
+sampling = "mis"
+seed = 3
+[environment]
+radiance = 1.0
+[materials.m]
+{material}
+[[shapes]]
+type = "quad"
+corner = [-1.0, -1.0, 0.0]
+edge1 = [2.0, 0.0, 0.0]
+edge2 = [0.0, 2.0, 0.0]
+material = "m"
+"#,
+            100.0 * wo.x,
+            100.0 * wo.y,
+            100.0 * wo.z
+        );
+        let s = scene(&text);
+        let expected = directional_albedo(&s.materials[0], wo);
+        let film = render_film(&s, 2);
+        assert_eq!(film.nonfinite, 0);
+        let n = film.mean().len() as f64;
+        let mean = film.mean().iter().map(|p| p.x as f64).sum::<f64>() / n;
+        let se = film.variance().iter().map(|v| v.x as f64 / film.spp as f64).sum::<f64>().sqrt() / n;
+        let allowed = 4.0 * se + expected.error;
+        assert!(
+            (mean - expected.value.x).abs() <= allowed,
+            "θ = {theta}°, φ = {phi}°: mean {mean:.5} against the quadrature's {:.5} (allowed ±{allowed:.5})",
+            expected.value.x
+        );
+    }
 }
