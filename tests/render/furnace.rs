@@ -194,11 +194,14 @@ fn sobol_is_unbiased_and_beats_independent_samples() {
 /// quadrature, plus its error estimate. The view's spread (±0.025°) moves the albedo by
 /// < 1e-5, below the standard errors (5e-4–1.2e-3). Measured when written, over 24 seeds at
 /// (60°, 0°) and (85°, 30°): combined z = 0.20 and 0.52, the z's spread 1.25 and 1.06. (For a
-/// metal the mixture is lobe sampling, so one strategy is rendered.)
+/// metal the mixture is lobe sampling; a dielectric of the same lobe over rd = 0.8 checks the
+/// mixture proper at two views.)
 #[test]
 fn furnace_anisotropic_quad_matches_the_quadrature_at_every_azimuth() {
-    let material = "type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 10.0\nnv = 1000.0";
-    for (theta, phi) in [(60.0, 0.0), (60.0, 90.0), (60.0, 45.0), (85.0, 30.0), (30.0, 70.0)] {
+    let metal = "type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 10.0\nnv = 1000.0";
+    let dielectric = "type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 10.0\nnv = 1000.0";
+    let views = [(metal, 60.0, 0.0), (metal, 60.0, 90.0), (metal, 60.0, 45.0), (metal, 85.0, 30.0), (metal, 30.0, 70.0), (dielectric, 60.0, 0.0), (dielectric, 80.0, 90.0)];
+    for (material, theta, phi) in views {
         let wo = lobe::albedo::direction_from_degrees(theta, phi);
         let text = format!(
             r#"
@@ -240,7 +243,7 @@ material = "m"
         let allowed = 4.0 * se + expected.error;
         assert!(
             (mean - expected.value.x).abs() <= allowed,
-            "θ = {theta}°, φ = {phi}°: mean {mean:.5} against the quadrature's {:.5} (allowed ±{allowed:.5})",
+            "{material}, θ = {theta}°, φ = {phi}°: mean {mean:.5} against the quadrature's {:.5} (allowed ±{allowed:.5})",
             expected.value.x
         );
     }
