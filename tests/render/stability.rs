@@ -215,8 +215,9 @@ fn lobes_narrower_than_f32_directions_stay_mirrors() {
 
 /// The default scene's shapes (sphere, tube, a mesh triangle, floor, light) moved by `offset`
 /// and scaled by `scale` about the file's origin, camera included: rendered, its film.
-fn placed(offset: [f64; 3], scale: f64) -> lobe::film::Film {
-    let dir = super::temp_dir("placed");
+/// `name` keeps the scratch directories of tests running at once apart.
+fn placed(name: &str, offset: [f64; 3], scale: f64) -> lobe::film::Film {
+    let dir = super::temp_dir(name);
     std::fs::write(dir.join("tri.obj"), "v -0.5 0 0\nv 0.5 0 0\nv 0 0.8 0\nf 1 2 3\n").unwrap();
     let p = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x * scale + offset[0], y * scale + offset[1], z * scale + offset[2]);
     let v = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x * scale, y * scale, z * scale);
@@ -308,7 +309,7 @@ fn mean_abs_difference(a: &lobe::film::Film, b: &lobe::film::Film) -> (f64, f64)
 /// bit-identical, and so at 1e6).
 #[test]
 fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
-    let (diff, mean) = mean_abs_difference(&placed([0.0; 3], 1.0), &placed([1e5, 1e5, -1e5], 1.0));
+    let (diff, mean) = mean_abs_difference(&placed("far-0", [0.0; 3], 1.0), &placed("far-1e5", [1e5, 1e5, -1e5], 1.0));
     assert!(diff < 1e-5 * mean, "mean |difference| {diff} against an image mean {mean}");
 }
 
@@ -320,6 +321,6 @@ fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
 #[test]
 fn the_largest_scene_admitted_renders_as_at_unit_size() {
     let scale = (1u32 << 19) as f64;
-    let (diff, mean) = mean_abs_difference(&placed([0.0; 3], 1.0), &placed([0.0; 3], scale));
+    let (diff, mean) = mean_abs_difference(&placed("scaled-1", [0.0; 3], 1.0), &placed("scaled-2^19", [0.0; 3], scale));
     assert!(diff < 1e-5 * mean, "mean |difference| {diff} against an image mean {mean}");
 }
