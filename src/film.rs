@@ -1,29 +1,42 @@
 //! The film: per-pixel sums over samples (box filter: every sample of a pixel lands in
-//! that pixel with weight 1), from which the mean and the per-sample variance follow, and
-//! first-hit albedo, normal and depth for the optional EXR layers.
+//! that pixel with weight 1), from which the mean and the per-sample variance follow, and,
+//! when a render asks for them, first-hit albedo, normal and depth for the optional EXR
+//! layers.
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// Bytes a render holds per pixel: the film's sums and one pass's (used to refuse films that
-/// cannot fit).
-pub const BYTES_PER_PIXEL: usize = 2 * std::mem::size_of::<PixelSums>();
+/// Bytes a render may hold per pixel, AOVs included: the film's sums and one pass's (used to
+/// refuse films that cannot fit).
+pub const BYTES_PER_PIXEL: usize = 2 * (std::mem::size_of::<PixelSums>() + std::mem::size_of::<AovSums>());
 
-/// One pixel's sums over samples: radiance, its square, and the first-hit AOVs. Kept
-/// together, so a sample touches two cache lines, not five arrays.
+/// One pixel's sums over samples of radiance and its square (48 bytes: a sample touches one
+/// cache line or two).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PixelSums {
     pub radiance: DVec3,
     pub radiance2: DVec3,
-    pub albedo: DVec3,
-    pub normal: DVec3,
-    pub depth: f64,
 }
 
 impl std::ops::AddAssign for PixelSums {
     fn add_assign(&mut self, o: Self) {
         self.radiance += o.radiance;
         self.radiance2 += o.radiance2;
+    }
+}
+
+/// One pixel's sums of what its samples' first hits saw, kept only when a render is asked
+/// for them (a render without AOV layers stored and summed them for nothing: 56 bytes a
+/// pixel, twice, and ~2 % of the bunny's render time).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AovSums {
+    pub albedo: DVec3,
+    pub normal: DVec3,
+    pub depth: f64,
+}
+
+impl std::ops::AddAssign for AovSums {
+    fn add_assign(&mut self, o: Self) {
         self.albedo += o.albedo;
         self.normal += o.normal;
         self.depth += o.depth;
@@ -39,18 +52,22 @@ pub struct Tile {
     pub height: u32,
     /// Row-major over the tile.
     pub sums: Vec<PixelSums>,
+    /// Row-major over the tile, or empty when the render keeps no AOVs.
+    pub aovs: Vec<AovSums>,
     pub rays: u64,
     pub nonfinite: u64,
 }
 
 impl Tile {
-    pub fn new(x0: u32, y0: u32, width: u32, height: u32) -> Self {
-        Self { x0, y0, width, height, sums: vec![PixelSums::default(); (width * height) as usize], rays: 0, nonfinite: 0 }
+    pub fn new(x0: u32, y0: u32, width: u32, height: u32, aovs: bool) -> Self {
+        let n = (width * height) as usize;
+        Self { x0, y0, width, height, sums: vec![PixelSums::default(); n], aovs: vec![AovSums::default(); if aovs { n } else { 0 }], rays: 0, nonfinite: 0 }
     }
 
     /// Zeroes the sums and counts, to take another pass.
     pub fn clear(&mut self) {
         self.sums.fill(PixelSums::default());
+        self.aovs.fill(AovSums::default());
         (self.rays, self.nonfinite) = (0, 0);
     }
 }
@@ -63,34 +80,27 @@ pub struct Film {
     pub spp: u32,
     /// Row-major from the top-left.
     sums: Vec<PixelSums>,
+    /// Row-major from the top-left, or empty when the render keeps no AOVs.
+    aovs: Vec<AovSums>,
     pub rays: u64,
     pub nonfinite: u64,
 }
 
 impl Film {
-    pub fn new(width: u32, height: u32) -> Self {
-        Self { width, height, spp: 0, sums: vec![PixelSums::default(); width as usize * height as usize], rays: 0, nonfinite: 0 }
+    /// A film of `width` × `height` pixels, keeping first-hit AOVs if `aovs`.
+    pub fn new(width: u32, height: u32, aovs: bool) -> Self {
+        let n = width as usize * height as usize;
+        Self { width, height, spp: 0, sums: vec![PixelSums::default(); n], aovs: vec![AovSums::default(); if aovs { n } else { 0 }], rays: 0, nonfinite: 0 }
     }
 
     /// Adds a pass's tiles, which must cover every pixel with `pass_spp` samples, laid out
     /// row by row with every row but the last as tall as the first (as `render::tiles` makes
-    /// them). Each row of tiles goes to its own band of the film in parallel (in the caller's
-    /// rayon pool): done serially, this was the one serial part of a render (~10 ms a pass at
-    /// 512²).
+    /// them), and keep AOVs if the film does.
     pub fn add_pass(&mut self, tiles: &[Tile], pass_spp: u32) {
-        let width = self.width as usize;
-        let band = width * tiles.first().map_or(1, |t| t.height) as usize;
-        let rows: Vec<&[Tile]> = tiles.chunk_by(|a, b| a.y0 == b.y0).collect();
-        self.sums.par_chunks_mut(band).zip(rows).for_each(|(film, row)| {
-            for t in row {
-                for y in 0..t.height as usize {
-                    let (at, from) = (y * width + t.x0 as usize, y * t.width as usize);
-                    for (a, b) in film[at..at + t.width as usize].iter_mut().zip(&t.sums[from..from + t.width as usize]) {
-                        *a += *b;
-                    }
-                }
-            }
-        });
+        add_bands(&mut self.sums, self.width as usize, tiles, |t| &t.sums);
+        if !self.aovs.is_empty() {
+            add_bands(&mut self.aovs, self.width as usize, tiles, |t| &t.aovs);
+        }
         for t in tiles {
             self.rays += t.rays;
             self.nonfinite += t.nonfinite;
@@ -98,14 +108,14 @@ impl Film {
         self.spp += pass_spp;
     }
 
-    fn per_sample(&self, v: impl Fn(&PixelSums) -> DVec3) -> Vec<Vec3> {
+    fn per_sample<T>(&self, sums: &[T], v: impl Fn(&T) -> DVec3) -> Vec<Vec3> {
         let n = self.spp.max(1) as f64;
-        self.sums.iter().map(|s| (v(s) / n).as_vec3()).collect()
+        sums.iter().map(|s| (v(s) / n).as_vec3()).collect()
     }
 
     /// The pixel estimates (means over samples), row-major from the top-left.
     pub fn mean(&self) -> Vec<Vec3> {
-        self.per_sample(|s| s.radiance)
+        self.per_sample(&self.sums, |s| s.radiance)
     }
 
     /// The unbiased per-sample variance of each pixel (the variance of the pixel mean is
@@ -118,16 +128,41 @@ impl Film {
             .collect()
     }
 
+    /// Whether the film keeps the first-hit AOVs (`albedo`, `normal` and `depth` are empty
+    /// otherwise).
+    pub fn has_aovs(&self) -> bool {
+        !self.aovs.is_empty()
+    }
+
     pub fn albedo(&self) -> Vec<Vec3> {
-        self.per_sample(|s| s.albedo)
+        self.per_sample(&self.aovs, |s| s.albedo)
     }
 
     pub fn normal(&self) -> Vec<Vec3> {
-        self.per_sample(|s| s.normal)
+        self.per_sample(&self.aovs, |s| s.normal)
     }
 
     pub fn depth(&self) -> Vec<f32> {
         let n = self.spp.max(1) as f64;
-        self.sums.iter().map(|s| (s.depth / n) as f32).collect()
+        self.aovs.iter().map(|s| (s.depth / n) as f32).collect()
     }
+}
+
+/// Adds each tile's sums (`of`) into `film`, a row of tiles to its own band of the film in
+/// parallel (in the caller's rayon pool): done serially, this was the one serial part of a
+/// render (~10 ms a pass at 512²).
+fn add_bands<T: Copy + Send + std::ops::AddAssign>(film: &mut [T], width: usize, tiles: &[Tile], of: impl Fn(&Tile) -> &[T] + Sync) {
+    let band = width * tiles.first().map_or(1, |t| t.height) as usize;
+    let rows: Vec<&[Tile]> = tiles.chunk_by(|a, b| a.y0 == b.y0).collect();
+    film.par_chunks_mut(band).zip(rows).for_each(|(film, row)| {
+        for t in row {
+            let sums = of(t);
+            for y in 0..t.height as usize {
+                let (at, from) = (y * width + t.x0 as usize, y * t.width as usize);
+                for (a, b) in film[at..at + t.width as usize].iter_mut().zip(&sums[from..from + t.width as usize]) {
+                    *a += *b;
+                }
+            }
+        }
+    });
 }

@@ -307,7 +307,8 @@ fn render(args: RenderArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {percent}% {elapsed_precise} eta {eta}").expect("a valid template"),
     );
     let interrupt = watch_for_ctrl_c();
-    let options = render::Options { threads: args.threads, time_limit, interrupt: Some(interrupt) };
+    let aovs = args.layers.iter().any(|l| matches!(l, Layer::Albedo | Layer::Normal | Layer::Depth));
+    let options = render::Options { threads: args.threads, time_limit, interrupt: Some(interrupt), aovs };
     let rendered = render::render(&scene, options, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let film = &rendered.film;

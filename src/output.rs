@@ -1,6 +1,6 @@
 //! Writing files so that a reader never sees half of one.
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 
 /// Calls `write` with a temporary path beside `path`, then renames it into place. On any
@@ -38,6 +38,9 @@ pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers) -> Resul
     let rgb = |name: [&str; 3], v: Vec<glam::Vec3>| -> [AnyChannel<FlatSamples>; 3] {
         [0, 1, 2].map(|c| AnyChannel::new(name[c], FlatSamples::F32(v.iter().map(|p| p[c]).collect())))
     };
+    if (layers.albedo || layers.normal || layers.depth) && !film.has_aovs() {
+        bail!("{}: AOV layers asked of a render that kept none (render::Options::aovs)", path.display());
+    }
     let mut channels: Vec<AnyChannel<FlatSamples>> = rgb(["R", "G", "B"], film.mean()).into();
     if layers.variance {
         channels.extend(rgb(["variance.R", "variance.G", "variance.B"], film.variance()));

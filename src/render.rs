@@ -2,7 +2,7 @@
 //! time limit or an interruption stops on a sample boundary with every pixel at the same
 //! count.
 
-use crate::film::{Film, PixelSums, Tile};
+use crate::film::{AovSums, Film, PixelSums, Tile};
 use crate::integrator::trace;
 use crate::sampler::Sampler;
 use crate::scene::Scene;
@@ -23,6 +23,8 @@ pub struct Options<'a> {
     pub time_limit: Option<Duration>,
     /// Set from elsewhere (a Ctrl-C handler) to stop at the next sample boundary.
     pub interrupt: Option<&'a AtomicBool>,
+    /// Keep the first hits' albedo, normal and depth (the EXR's AOV layers).
+    pub aovs: bool,
 }
 
 /// Why a render stopped before taking all its samples.
@@ -70,7 +72,10 @@ fn render_tile(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
                     continue;
                 }
                 let r = p.radiance.as_dvec3();
-                tile.sums[j] += PixelSums { radiance: r, radiance2: r * r, albedo: p.albedo.as_dvec3(), normal: p.normal.as_dvec3(), depth: p.depth as f64 };
+                tile.sums[j] += PixelSums { radiance: r, radiance2: r * r };
+                if let Some(a) = tile.aovs.get_mut(j) {
+                    *a += AovSums { albedo: p.albedo.as_dvec3(), normal: p.normal.as_dvec3(), depth: p.depth as f64 };
+                }
             }
         }
     }
@@ -84,8 +89,8 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     let deadline = options.time_limit.map(|t| start + t);
     // One buffer per tile for a pass, kept across passes: allocated anew each pass, they
     // were returned to the system and faulted back in (kernel time 2.5 % of a 4 s render).
-    let mut pass_tiles: Vec<Tile> = tiles(s.width, s.height).into_iter().map(|(x, y, w, h)| Tile::new(x, y, w, h)).collect();
-    let mut film = Film::new(s.width, s.height);
+    let mut pass_tiles: Vec<Tile> = tiles(s.width, s.height).into_iter().map(|(x, y, w, h)| Tile::new(x, y, w, h, options.aovs)).collect();
+    let mut film = Film::new(s.width, s.height, options.aovs);
     let stop = || {
         if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
             Some(Stop::Interrupted)

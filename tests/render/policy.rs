@@ -62,7 +62,8 @@ radiance = 5.0
     let film = render_film(&Scene::load(&below, &[]).unwrap(), 2);
     assert!(film.mean().iter().all(|p| *p == glam::Vec3::ZERO), "light leaked through the floor");
     let above = write(&dir, "above.toml", &scene_text(2.0, "[0.0, 0.0, 6.0]").replace("edge1 = [6.0, 0.0, 0.0]\nedge2 = [0.0, 0.0, 6.0]", "edge1 = [0.0, 0.0, 6.0]\nedge2 = [6.0, 0.0, 0.0]"));
-    let film = render_film(&Scene::load(&above, &[]).unwrap(), 2);
+    let options = lobe::render::Options { threads: Some(2), aovs: true, ..Default::default() };
+    let film = lobe::render::render(&Scene::load(&above, &[]).unwrap(), options, &|_| ()).unwrap().film;
     let on_floor = film.depth().iter().filter(|d| **d > 0.0).count();
     let lit = film.mean().iter().zip(film.depth()).filter(|(p, d)| *d > 0.0 && p.x > 0.05).count();
     assert!(on_floor > 100 && lit == on_floor, "{lit} of {on_floor} floor pixels lit");
