@@ -401,7 +401,6 @@ fn intersect_cylinder(base: Vec3, axis: Vec3, height: f32, radius: f32, o: Vec3,
     f32::INFINITY
 }
 
-/// (s, t) of the point corner + q in the quad's plane: q = s·e1 + t·e2.
 /// n / |n|², the normal that turns a quad's edge cross products into its (s, t). Scaled
 /// first: |n|² itself overflows f32 once the edges pass ~1e10, which made this 0 and every
 /// point of the quad's plane read as inside it.
@@ -411,6 +410,7 @@ fn reciprocal_normal(n: Vec3) -> Vec3 {
     unit / (unit.length_squared() * m)
 }
 
+/// (s, t) of the point corner + q in the quad's plane: q = s·e1 + t·e2.
 fn quad_coordinates(e1: Vec3, e2: Vec3, n: Vec3, q: Vec3) -> Vec2 {
     let w = reciprocal_normal(n);
     Vec2::new(w.dot(q.cross(e2)), w.dot(e1.cross(q)))

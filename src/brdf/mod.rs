@@ -164,13 +164,12 @@ fn check_reflectance(parameter: &'static str, value: Vec3) -> Result<Vec3, Param
 pub const MAX_EXPONENT: f32 = 1e30;
 
 fn check_exponent(parameter: &'static str, value: f32) -> Result<f32, ParamError> {
-    let expected = if !(value.is_finite() && value >= 0.0) {
-        "a finite exponent >= 0"
+    if !(value.is_finite() && value >= 0.0) {
+        Err(ParamError { parameter, value: value.to_string(), expected: "a finite exponent >= 0" })
     } else if value > MAX_EXPONENT {
-        "an exponent <= 1e30 (a sharper lobe's peak overflows f32)"
+        // As 1e31, not its 32 digits.
+        Err(ParamError { parameter, value: format!("{value:e}"), expected: "an exponent <= 1e30 (a sharper lobe's peak overflows f32)" })
     } else {
-        return Ok(value);
-    };
-    let value = if value > MAX_EXPONENT { format!("{value:e}") } else { value.to_string() };
-    Err(ParamError { parameter, value, expected })
+        Ok(value)
+    }
 }
