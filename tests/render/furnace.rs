@@ -6,7 +6,7 @@
 //! sphere's albedo depends on the view's angle alone, so anisotropic lobes get a quad seen
 //! from one direction at a time, against the quadrature at that direction.
 
-use super::{render_film, scene, z_threshold};
+use super::{red_mean, red_mean_se, render_film, scene, z_threshold};
 use glam::{Vec2, Vec3};
 use lobe::albedo::directional_albedo;
 use lobe::brdf::Material;
@@ -237,9 +237,7 @@ material = "m"
         let expected = directional_albedo(&s.materials[0], wo);
         let film = render_film(&s, 2);
         assert_eq!(film.nonfinite, 0);
-        let n = film.mean().len() as f64;
-        let mean = film.mean().iter().map(|p| p.x as f64).sum::<f64>() / n;
-        let se = film.variance().iter().map(|v| v.x as f64 / film.spp as f64).sum::<f64>().sqrt() / n;
+        let (mean, se) = (red_mean(&film), red_mean_se(&film));
         let allowed = 4.0 * se + expected.error;
         assert!(
             (mean - expected.value.x).abs() <= allowed,

@@ -32,6 +32,18 @@ pub fn render_film(scene: &Scene, threads: usize) -> Film {
     render(scene, Options { threads: Some(threads), ..Default::default() }, &|_| ()).unwrap().film
 }
 
+/// The red channel's image mean.
+pub fn red_mean(f: &Film) -> f64 {
+    let pixels = f.mean();
+    pixels.iter().map(|p| p.x as f64).sum::<f64>() / pixels.len() as f64
+}
+
+/// The standard error of `red_mean`, from the pixels' own variances (independent samples).
+pub fn red_mean_se(f: &Film) -> f64 {
+    let variance = f.variance();
+    variance.iter().map(|v| v.x as f64 / f.spp as f64).sum::<f64>().sqrt() / variance.len() as f64
+}
+
 /// The two-sided normal quantile for a Šidák-corrected α = 0.01 over `tests` tests.
 pub fn z_threshold(tests: usize) -> f64 {
     use statrs::distribution::{ContinuousCDF, Normal};

@@ -5,7 +5,7 @@
 //! (quoted beside each), which is what lets them stand for the estimator rather than for one
 //! lucky seed.
 
-use super::{render_film, scene};
+use super::{red_mean, red_mean_se, render_film, scene};
 use lobe::converge::errors;
 use lobe::scene::Scene;
 
@@ -164,16 +164,6 @@ edge2 = [0.0, 1.0, 0.0]
 radiance = 50.0
 "#;
 
-/// The red channel's image mean.
-fn mean(f: &lobe::film::Film) -> f64 {
-    f.mean().iter().map(|p| p.x as f64).sum::<f64>() / f.mean().len() as f64
-}
-
-/// The standard error of `mean`, from the pixels' own variances.
-fn se(f: &lobe::film::Film) -> f64 {
-    (f.variance().iter().map(|v| v.x as f64 / f.spp as f64).sum::<f64>()).sqrt() / f.mean().len() as f64
-}
-
 /// Extreme inputs: nu = 1e5 with nv = 1, exponents 0, views at ~89.5° and a light seen in a
 /// near-mirror configuration at grazing. No NaN or Inf; every pixel bounded by the light's
 /// radiance (a pixel can't exceed what it sees reflected, Rs ≤ 1, plus the diffuse share);
@@ -189,8 +179,8 @@ fn extreme_inputs_stay_finite_bounded_and_unbiased() {
         assert!(pixels.iter().all(|p| p.is_finite()), "{sampling}");
         let max = pixels.iter().map(|p| p.max_element()).fold(0.0, f32::max);
         assert!(max <= 50.0, "{sampling}: max pixel {max}");
-        let (m, r) = (mean(&film), mean(&reference));
-        let allowed = 5.0 * (se(&film).powi(2) + se(&reference).powi(2)).sqrt();
+        let (m, r) = (red_mean(&film), red_mean(&reference));
+        let allowed = 5.0 * (red_mean_se(&film).powi(2) + red_mean_se(&reference).powi(2)).sqrt();
         assert!((m - r).abs() <= allowed, "{sampling}: mean {m} vs {r} (allowed {allowed})");
     }
 }
@@ -208,8 +198,8 @@ fn lobes_narrower_than_f32_directions_stay_mirrors() {
         let limit = render_film(&with(&sharp(nu_limit, nv_limit), "mis", 256, 5), 2);
         let film = render_film(&with(&sharp(nu, nv), "mis", 256, 6), 2);
         assert_eq!((limit.nonfinite, film.nonfinite), (0, 0), "nu = {nu}, nv = {nv}");
-        let allowed = 5.0 * (se(&limit).powi(2) + se(&film).powi(2)).sqrt();
-        assert!((mean(&film) - mean(&limit)).abs() <= allowed, "nu = {nu}, nv = {nv}: mean {} against {} (allowed {allowed})", mean(&film), mean(&limit));
+        let allowed = 5.0 * (red_mean_se(&limit).powi(2) + red_mean_se(&film).powi(2)).sqrt();
+        assert!((red_mean(&film) - red_mean(&limit)).abs() <= allowed, "nu = {nu}, nv = {nv}: mean {} against {} (allowed {allowed})", red_mean(&film), red_mean(&limit));
     }
 }
 
