@@ -7,9 +7,10 @@ Every renderer gets the same scene (scene.py reads lobe's TOML), camera, film, s
 length and box filter. Times are render time only, medians of N runs (lobe: `render_seconds`
 of `lobe render --stats`; Mitsuba: see mitsuba_render.py; Cycles: see cycles_render.py).
 Beside each peer's time is the ratio of its image mean to lobe's: ~1.000 says the two
-rendered the same scene (Lambert variants; the glossy peers use a Beckmann lobe of matching
-width, not Ashikhmin–Shirley, so their means differ by design). Results go to
-target/peers/results.json."""
+rendered the same scene. Mitsuba's llvm variant renders the glossy variants with the same
+BRDF (ashikhmin_shirley.py, compiled into its kernel); Mitsuba scalar and Cycles with an
+anisotropic Beckmann conductor of matching width, not Ashikhmin–Shirley, so their glossy
+means differ by design. Results go to target/peers/results.json."""
 
 import argparse
 import json
@@ -82,15 +83,16 @@ def main():
             row = {"variant": v["name"], "lobe_seconds": statistics.median(times), "lobe_runs": times,
                    "lobe_independent_seconds": statistics.median(independent), "lobe_independent_runs": independent}
             base = image_mean(lobe_exr)
-            peers = [("mitsuba_llvm", [PY, "mitsuba_render.py", "llvm_ad_rgb", file], args.runs)]
+            # The scalar variant would call the Python BSDF per ray: it gets Mitsuba's own.
+            peers = [("mitsuba_llvm", [PY, "mitsuba_render.py", "llvm_ad_rgb", file], args.runs, [])]
             if not args.no_scalar:
-                peers.append(("mitsuba_scalar", [PY, "mitsuba_render.py", "scalar_rgb", file], 1))
+                peers.append(("mitsuba_scalar", [PY, "mitsuba_render.py", "scalar_rgb", file], 1, ["--brdf", "beckmann"]))
             if not args.no_cycles:
-                peers.append(("cycles", [PY, "cycles_render.py", file], 1))
-            for peer, cmd, runs in peers:
+                peers.append(("cycles", [PY, "cycles_render.py", file], 1, []))
+            for peer, cmd, runs, options in peers:
                 print(f"{tag}: {peer}", file=sys.stderr)
                 exr = os.path.join(OUT, f"{tag}-{peer}.exr")
-                cmd = cmd + [exr, str(runs)] + defs
+                cmd = cmd + [exr, str(runs)] + options + defs
                 try:
                     r = run_json(cmd)
                 except (RuntimeError, json.JSONDecodeError) as e:

@@ -32,6 +32,8 @@ def material(name, m):
         b.inputs["Color"].default_value = (*m["rd"], 1.0)
         b.inputs["Roughness"].default_value = 0.0
     else:  # anisotropic Beckmann metal of the matching widths
+        if any(x != 0 for x in m["rd"]):
+            raise ValueError(f"materials.{name}: only Ashikhmin–Shirley metals (rd = 0) have a Cycles equivalent")
         b = nodes.new("ShaderNodeBsdfAnisotropic")
         b.distribution = "BECKMANN"
         au, av = bench_scene.beckmann_alpha(m["nu"]), bench_scene.beckmann_alpha(m["nv"])

@@ -1,12 +1,16 @@
 """Renders a lobe bench scene with Mitsuba 3 and prints its render time as JSON.
 
-    python mitsuba_render.py VARIANT SCENE.toml OUT.exr RUNS [-D key=value ...]
+    python mitsuba_render.py VARIANT SCENE.toml OUT.exr RUNS [--brdf exact|beckmann] [--keep-runs] [-D key=value ...]
 
 Same camera, film, spp, path length and box filter as lobe; no Russian roulette when the
-scene turns it off; every surface two-sided as lobe's are. The time is the median of RUNS
-renders; for llvm, after one untimed warm-up render (its JIT compilation). Scene loading
-is not timed."""
+scene turns it off; every surface two-sided as lobe's are. An Ashikhmin–Shirley material is
+rendered with the same BRDF (ashikhmin_shirley.py, a Python plugin, which Mitsuba's llvm
+variant compiles into its kernel) by default, or with `--brdf beckmann` as Mitsuba's own
+anisotropic Beckmann conductor of matching widths (metals only; the scalar variant's choice,
+where a Python plugin would be called per ray). The time is the median of RUNS renders; for
+llvm, after one untimed warm-up render (its JIT compilation). Scene loading is not timed."""
 
+import argparse
 import json
 import statistics
 import sys
@@ -18,19 +22,25 @@ import mitsuba as mi
 import scene as bench_scene
 
 
-def bsdf(m):
+def bsdf(m, shape, exact):
     if m["type"] == "lambert":
-        inner = {"type": "diffuse", "reflectance": {"type": "rgb", "value": m["rd"]}}
-    else:  # an anisotropic metal: Beckmann of the matching widths, no Fresnel darkening
-        inner = {
-            "type": "roughconductor", "distribution": "beckmann", "material": "none",
-            "alpha_u": bench_scene.beckmann_alpha(m["nu"]), "alpha_v": bench_scene.beckmann_alpha(m["nv"]),
-            "specular_reflectance": {"type": "rgb", "value": m["rs"]},
-        }
-    return {"type": "twosided", "bsdf": inner}
+        return {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": m["rd"]}}}
+    if exact:
+        rule, axis = shape["tangent"]
+        text = lambda v: " ".join(repr(float(x)) for x in v)
+        return {"type": "ashikhmin_shirley", "rs": text(m["rs"]), "rd": text(m["rd"]), "nu": m["nu"], "nv": m["nv"],
+                "tangent": f"{rule} {text(axis)}"}
+    if any(x != 0 for x in m["rd"]):
+        raise ValueError("only Ashikhmin–Shirley metals (rd = 0) have a Beckmann equivalent")
+    # An anisotropic metal: Beckmann of the matching widths, no Fresnel darkening.
+    return {"type": "twosided", "bsdf": {
+        "type": "roughconductor", "distribution": "beckmann", "material": "none",
+        "alpha_u": bench_scene.beckmann_alpha(m["nu"]), "alpha_v": bench_scene.beckmann_alpha(m["nv"]),
+        "specular_reflectance": {"type": "rgb", "value": m["rs"]},
+    }}
 
 
-def to_mitsuba(s):
+def to_mitsuba(s, exact=True):
     T = mi.ScalarTransform4f
     c = s["camera"]
     d = {
@@ -50,10 +60,9 @@ def to_mitsuba(s):
             "sampler": {"type": "independent", "sample_count": s["spp"]},
         },
     }
-    for name, m in s["materials"].items():
-        d["bsdf_" + name] = bsdf(m) | {"id": "bsdf_" + name}
     for i, sh in enumerate(s["shapes"]):
-        ref = {"type": "ref", "id": "bsdf_" + sh["material"]}
+        # A BSDF per shape: the Ashikhmin–Shirley plugin takes the shape's tangent rule.
+        ref = bsdf(s["materials"][sh["material"]], sh, exact)
         if sh["type"] == "quad":
             d[f"shape{i}"] = {"type": "rectangle", "to_world": T(bench_scene.quad_frame(sh)), "bsdf": ref}
         else:
@@ -71,14 +80,24 @@ def to_mitsuba(s):
 
 
 def main():
-    variant, path, out, runs = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
-    defines = [a for a in sys.argv[5:] if a != "-D"]
+    ap = argparse.ArgumentParser()
+    ap.add_argument("variant")
+    ap.add_argument("scene")
+    ap.add_argument("out")
+    ap.add_argument("runs", type=int)
+    ap.add_argument("--brdf", choices=["exact", "beckmann"], default="exact")
+    ap.add_argument("--keep-runs", action="store_true", help="also write each run's image, OUT less .exr + .runK.exr")
+    ap.add_argument("-D", dest="defines", action="append", default=[])
+    args = ap.parse_args()
+    variant, path, out, runs, exact, defines = args.variant, args.scene, args.out, args.runs, args.brdf == "exact", args.defines
     mi.set_variant(variant)
+    import ashikhmin_shirley  # its class derives from the variant's BSDF
+    ashikhmin_shirley.register()
     if variant.startswith("llvm"):
         dr.set_thread_count(int(__import__("os").environ.get("THREADS", "0")) or __import__("os").cpu_count())
     s = bench_scene.load(path, defines)
     t = time.perf_counter()
-    scene = mi.load_dict(to_mitsuba(s))
+    scene = mi.load_dict(to_mitsuba(s, exact))
     load = time.perf_counter() - t
     warm_up = 1 if variant.startswith("llvm") else 0
     times = []
@@ -89,8 +108,11 @@ def main():
         dr.sync_thread()
         if k >= warm_up:
             times.append(time.perf_counter() - t)
-    mi.util.write_bitmap(out, image)
+            if args.keep_runs:
+                mi.util.write_bitmap(out.removesuffix(".exr") + f".run{k - warm_up}.exr", image, write_async=False)
+    mi.util.write_bitmap(out, image, write_async=False)
     print(json.dumps({"variant": variant, "load_seconds": load, "seconds": statistics.median(times), "runs": times}))
 
 
-main()
+if __name__ == "__main__":
+    main()

@@ -5,6 +5,7 @@
 #   bash bench/peers/run.sh                  # everything: ~30 min on 2 cores
 #   bash bench/peers/run.sh --only bunny --no-scalar
 #   bash bench/peers/run.sh --rays-only      # rays and BVH builds beside Embree only: ~1.5 min
+#   bash bench/peers/run.sh --same-brdf      # images against Mitsuba with lobe's BRDF (same_brdf.py)
 #
 # Installs the peers from PyPI into target/peers-venv (once). Mitsuba's llvm variant needs a
 # shared libLLVM: Debian 12's LLVM 14 and 15 abort on AVX-512 machines ("Cannot select ...
@@ -26,4 +27,9 @@ fi
 [ -n "${DRJIT_LIBLLVM_PATH:-}" ] || echo "no libLLVM 19 found: Mitsuba's llvm variant may abort (apt-get install libllvm19)" >&2
 cargo build --release --quiet
 ./target/release/lobe bench --generate
-exec "$venv/bin/python" bench/peers/compare.py "$@"
+script=compare.py
+if [ "${1:-}" = "--same-brdf" ]; then
+    script=same_brdf.py
+    shift
+fi
+exec "$venv/bin/python" "bench/peers/$script" "$@"

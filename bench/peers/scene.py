@@ -41,15 +41,17 @@ def load(path, overrides):
         if m["type"] == "lambert":
             scene["materials"][name] = {"type": "lambert", "rd": rgb(m["rd"])}
         elif m["type"] == "ashikhmin-shirley":
-            if any(x != 0 for x in rgb(m.get("rd", 0))):
-                raise ValueError(f"{path}: materials.{name}: only metals (rd = 0) have a peer equivalent")
-            scene["materials"][name] = {"type": "metal", "rs": rgb(m["rs"]), "nu": float(m["nu"]), "nv": float(m["nv"])}
+            scene["materials"][name] = {"type": "ashikhmin-shirley", "rs": rgb(m["rs"]), "rd": rgb(m.get("rd", 0)),
+                                        "nu": float(m["nu"]), "nv": float(m["nv"])}
         else:
             raise ValueError(f"{path}: materials.{name}: unknown type {m['type']}")
     base = os.path.dirname(path)
     for i, sh in enumerate(s.get("shapes", [])):
+        if "tangent" in sh or "tangent_rotation" in sh:
+            raise ValueError(f"{path}: shapes[{i}]: a tangent rule of its own has no translation here")
         if sh["type"] == "quad":
-            scene["shapes"].append({"type": "quad", "corner": sh["corner"], "edge1": sh["edge1"], "edge2": sh["edge2"], "material": sh["material"]})
+            scene["shapes"].append({"type": "quad", "corner": sh["corner"], "edge1": sh["edge1"], "edge2": sh["edge2"],
+                                    "material": sh["material"], "tangent": ("along", normalize(sh["edge1"]))})
         elif sh["type"] == "mesh":
             file = os.path.join(base, sh["file"])
             with open(file) as f:
@@ -58,6 +60,8 @@ def load(path, overrides):
                 "type": "mesh", "file": os.path.abspath(file), "normals": has_normals,
                 "translate": sh.get("translate", [0, 0, 0]), "scale": sh.get("scale", 1.0),
                 "rotate_y": sh.get("rotate_y", 0.0), "material": sh["material"],
+                # lobe's rule for a mesh without texture coordinates (none of the bench's has them)
+                "tangent": ("around", [0.0, 1.0, 0.0]),
             })
         else:
             raise ValueError(f"{path}: shapes[{i}]: type {sh['type']} has no translation here")
