@@ -24,7 +24,8 @@ pub const SCENES: [(&str, &str); 4] =
     [("cornell", "cornell.toml"), ("spheres", "spheres.toml"), ("bunny", "bunny.toml"), ("big", "big.toml")];
 
 /// The glossy variant of every bench scene: its `object` material becomes an anisotropic
-/// Ashikhmin–Shirley metal (the peers get an anisotropic Beckmann conductor of the same widths).
+/// Ashikhmin–Shirley metal (Mitsuba llvm gets the same BRDF, bench/peers/ashikhmin_shirley.py;
+/// Mitsuba scalar and Cycles an anisotropic Beckmann conductor of the same widths).
 pub const GLOSSY: [&str; 5] = [
     "materials.object.type=\"ashikhmin-shirley\"",
     "materials.object.rs=0.8",

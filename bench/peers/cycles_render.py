@@ -119,6 +119,8 @@ def build(s):
     for i, sh in enumerate(s["shapes"]):
         if sh["type"] == "quad":
             quad_object(f"shape{i}", sh, mats[sh["material"]])
+        elif sh["type"] != "mesh":
+            raise ValueError(f"shapes[{i}]: type {sh['type']} has no Cycles translation here")
         else:
             bpy.ops.wm.obj_import(filepath=sh["file"], forward_axis="Y", up_axis="Z")  # as written: no axis change
             obj = bpy.context.selected_objects[0]

@@ -65,6 +65,11 @@ def to_mitsuba(s, exact=True):
         ref = bsdf(s["materials"][sh["material"]], sh, exact)
         if sh["type"] == "quad":
             d[f"shape{i}"] = {"type": "rectangle", "to_world": T(bench_scene.quad_frame(sh)), "bsdf": ref}
+        elif sh["type"] == "sphere":
+            d[f"shape{i}"] = {"type": "sphere", "center": sh["center"], "radius": sh["radius"], "bsdf": ref}
+        elif sh["type"] == "cylinder":  # open at both ends, as lobe's
+            top = [b + a for b, a in zip(sh["base"], sh["axis"])]
+            d[f"shape{i}"] = {"type": "cylinder", "p0": sh["base"], "p1": top, "radius": sh["radius"], "bsdf": ref}
         else:
             t = T().translate(sh["translate"]) @ T().rotate([0, 1, 0], sh["rotate_y"]) @ T().scale(sh["scale"])
             d[f"shape{i}"] = {"type": "obj", "filename": sh["file"], "to_world": t, "face_normals": not sh["normals"], "bsdf": ref}

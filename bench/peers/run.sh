@@ -16,9 +16,11 @@ cd "$(dirname "$0")/../.."
 venv=target/peers-venv
 if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
-    "$venv/bin/pip" install -q mitsuba==3.9.1 embreex==4.4.0.post1 numpy==1.26.4
+    "$venv/bin/pip" install -q mitsuba==3.9.1 embreex==4.4.0.post1 numpy==1.26.4 scipy==1.13.1
     "$venv/bin/pip" install -q bpy==5.0.1 || echo "bpy (Cycles) did not install; run with --no-cycles" >&2
 fi
+# same_brdf.py's statistics; a virtualenv made before it was needed gets it now.
+"$venv/bin/python" -c "import scipy" 2>/dev/null || "$venv/bin/pip" install -q scipy==1.13.1
 if [ -z "${DRJIT_LIBLLVM_PATH:-}" ]; then
     for lib in /usr/lib/x86_64-linux-gnu/libLLVM.so.19.1 /usr/lib/x86_64-linux-gnu/libLLVM-19.so; do
         [ -e "$lib" ] && export DRJIT_LIBLLVM_PATH="$lib" && break

@@ -2,13 +2,18 @@
 pixel block by pixel block: an independent check of lobe's whole light transport with its
 Ashikhmin–Shirley materials, metals and dielectrics, anisotropic on meshes and on quads.
 
-    bash bench/peers/run.sh --same-brdf [--spp N] [--only bunny-metal,...]
+    bash bench/peers/run.sh --same-brdf [--spp N] [--only default,bunny-metal,...]
 
-Each case renders with lobe (its independent sampler, with the variance layer) and twice with
+The cases are the default scene, figures 1 and 2 (spheres, an open cylinder, explicit
+tangent rules), and bench scenes with their object's material replaced. Each case renders
+with lobe (its independent sampler, with the variance layer) and twice with
 Mitsuba's llvm variant (seeds 1 and 2). The difference of each 16×16 block's mean (per
 channel) is divided by its standard error, from lobe's per-pixel variance over spp and, for
 Mitsuba, from its two runs: (M1 - M2)² / 4 estimates the variance of their mean per pixel.
-With the same expected image the block z are standard normal, so
+The ratio is a t deviate whose degrees of freedom (Welch–Satterthwaite: spp - 1 per lobe
+pixel, 1 per Mitsuba pixel) are few where a block's noise sits in a few pixels; it is mapped
+to the standard normal deviate of the same tail probability. With the same expected image the
+block z are standard normal, so
 
 - `z image`, the whole image's mean difference over its standard error, lies within ±4, and
 - `chi2/dof`, the mean of the squared block z (up to 3 × 1024 of them), is 1 within the
@@ -18,9 +23,9 @@ With the same expected image the block z are standard normal, so
 Blocks without noise in either image (the constant sky alone) are left out of the z and must
 agree to float rounding instead (1e-5 of the block's sum).
 
-The last case renders lobe with nu and nv swapped and must be found different: it shows the
-check has the power to see a lobe turned by 90° on the bunny. Results go to
-target/peers/same_brdf.json."""
+The last three cases render lobe mutants that must be found different: nu and nv swapped (a
+lobe turned by 90°), an exponent 10 % low, Rs 20 % high. They show the check's power.
+Results go to target/peers/same_brdf.json."""
 
 import argparse
 import json
@@ -34,7 +39,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 OUT = os.path.join(ROOT, "target", "peers")
 LOBE = os.path.join(ROOT, "target", "release", "lobe")
-BENCH = os.path.join(ROOT, "scenes", "bench")
+SCENES = os.path.join(ROOT, "scenes")
 BLOCK = 16
 Z_IMAGE_MAX = 4.0
 CHI2_MAX = 1.15
@@ -47,16 +52,19 @@ def material(rs, rd, nu, nv):
 
 METAL = material(0.8, 0.0, 100.0, 10.0)  # the bench's glossy variant
 DIELECTRIC = material(0.05, "[0.7, 0.25, 0.1]", 1000.0, 20.0)
-# (name, scene, overrides for both renderers, overrides for lobe alone, must agree)
+# (name, scene under scenes/, overrides for both renderers, overrides for lobe alone, must agree)
 CASES = [
-    ("bunny-metal", "bunny.toml", METAL, [], True),
-    ("bunny-dielectric", "bunny.toml", DIELECTRIC, [], True),
-    ("spheres-metal", "spheres.toml", METAL, [], True),
-    ("cornell-metal", "cornell.toml", METAL, [], True),
-    ("cornell-dielectric", "cornell.toml", material(0.05, "[0.7, 0.25, 0.1]", 400.0, 400.0), [], True),
-    ("bunny-metal-swapped", "bunny.toml", METAL, ["materials.object.nu=10.0", "materials.object.nv=100.0"], False),
-    ("bunny-metal-nu90", "bunny.toml", METAL, ["materials.object.nu=90.0"], False),
-    ("bunny-dielectric-rs06", "bunny.toml", DIELECTRIC, ["materials.object.rs=0.06"], False),
+    ("default", "default.toml", [], [], True),
+    ("fig1", "fig1.toml", [], [], True),
+    ("fig2", "fig2.toml", [], [], True),
+    ("bunny-metal", "bench/bunny.toml", METAL, [], True),
+    ("bunny-dielectric", "bench/bunny.toml", DIELECTRIC, [], True),
+    ("spheres-metal", "bench/spheres.toml", METAL, [], True),
+    ("cornell-metal", "bench/cornell.toml", METAL, [], True),
+    ("cornell-dielectric", "bench/cornell.toml", material(0.05, "[0.7, 0.25, 0.1]", 400.0, 400.0), [], True),
+    ("bunny-metal-swapped", "bench/bunny.toml", METAL, ["materials.object.nu=10.0", "materials.object.nv=100.0"], False),
+    ("bunny-metal-nu90", "bench/bunny.toml", METAL, ["materials.object.nu=90.0"], False),
+    ("bunny-dielectric-rs06", "bench/bunny.toml", DIELECTRIC, ["materials.object.rs=0.06"], False),
 ]
 
 
@@ -67,8 +75,23 @@ def read(path):
 
 
 def blocks(x):
+    """Sums over whole BLOCK × BLOCK blocks; a remainder at the right or bottom is left out."""
     h, w, c = x.shape
-    return x.reshape(h // BLOCK, BLOCK, w // BLOCK, BLOCK, c).sum(axis=(1, 3))
+    h, w = h - h % BLOCK, w - w % BLOCK
+    return x[:h, :w].reshape(h // BLOCK, BLOCK, w // BLOCK, BLOCK, c).sum(axis=(1, 3))
+
+
+def normal_z(diff, var, dof):
+    """diff / sqrt(var) as a standard normal deviate: a t deviate of Welch–Satterthwaite's
+    `dof` mapped through its tail probability. A block whose noise sits in a few pixels has
+    a variance estimate of few degrees of freedom (Mitsuba's pixels have one each), and its
+    plain ratio would have the t distribution's heavy tails."""
+    from scipy.special import ndtri_exp
+    from scipy.stats import t as student_t
+    ratio = diff / np.sqrt(var)
+    q = -ndtri_exp(student_t.logsf(np.abs(ratio), dof))
+    # Where the tail probability underflows (a mutant's blocks), the ratio itself stands.
+    return np.sign(ratio) * np.where(np.isfinite(q), q, np.abs(ratio))
 
 
 def compare(lobe_exr, spp, m1_exr, m2_exr):
@@ -76,13 +99,18 @@ def compare(lobe_exr, spp, m1_exr, m2_exr):
     L, var_L = lobe["<root>"], lobe["variance"] / spp
     M1, M2 = read(m1_exr)["<root>"], read(m2_exr)["<root>"]
     M, var_M = 0.5 * (M1 + M2), 0.25 * (M1 - M2) ** 2
-    var = var_L + var_M
-    z_image = (L - M).sum(axis=(0, 1)) / np.sqrt(var.sum(axis=(0, 1)))
-    diff, block_var = blocks(L - M), blocks(var)
+    # The floor of Mitsuba's render tests (and of `lobe compare`), for pixels whose noise both
+    # estimates miss: at a silhouette a sample in 64 may land on the object, in every run or
+    # in none.
+    var = var_L + var_M + (1e-4 + 1e-3 * np.abs(M)) ** 2
+    # Welch–Satterthwaite: lobe's pixel variances have spp - 1 degrees of freedom, Mitsuba's 1.
+    spread = var_L ** 2 / (spp - 1) + var_M ** 2
+    z_image = normal_z((L - M).sum(axis=(0, 1)), var.sum(axis=(0, 1)), var.sum(axis=(0, 1)) ** 2 / spread.sum(axis=(0, 1)))
+    diff, block_var, block_spread = blocks(L - M), blocks(var), blocks(spread)
     # Blocks with no noise on either side (the sky alone) must agree to float rounding.
-    exact = block_var == 0
+    exact = blocks(var_L + var_M) == 0
     rounding = np.abs(diff[exact]) <= 1e-5 * np.abs(blocks(L)[exact]) + 1e-30
-    z = diff[~exact] / np.sqrt(block_var[~exact])
+    z = normal_z(diff[~exact], block_var[~exact], block_var[~exact] ** 2 / block_spread[~exact])
     return {
         "lobe_mean": float(L.mean()), "mitsuba_mean": float(M.mean()), "mean_ratio": float(M.mean() / L.mean()),
         "z_image": [float(v) for v in z_image], "chi2_dof": float((z ** 2).mean()),
@@ -102,7 +130,7 @@ def main():
     for name, file, both, lobe_only, must_agree in CASES:
         if only and name not in only:
             continue
-        scene = os.path.join(BENCH, file)
+        scene = os.path.join(SCENES, file)
         defs = both + [f"render.spp={args.spp}"]
         lobe_exr, stats = os.path.join(OUT, f"same-{name}-lobe.exr"), os.path.join(OUT, f"same-{name}-lobe.json")
         print(f"{name}: lobe", file=sys.stderr)
@@ -126,7 +154,7 @@ def main():
         rows.append(row)
     with open(os.path.join(OUT, "same_brdf.json"), "w") as f:
         json.dump(rows, f, indent=2)
-    print(f"lobe (independent sampler) against Mitsuba 3 llvm with ashikhmin_shirley.py, 512x512, {args.spp} spp; "
+    print(f"lobe (independent sampler) against Mitsuba 3 llvm with ashikhmin_shirley.py, each scene's film, {args.spp} spp; "
           f"z image per channel; chi2/dof over {BLOCK}x{BLOCK} blocks and channels (agree: |z| <= {Z_IMAGE_MAX:g}, chi2/dof <= {CHI2_MAX:g})")
     print(f"{'case':<22} {'lobe mean':>10} {'Mitsuba/lobe':>12} {'z image (R, G, B)':>24} {'chi2/dof':>9} {'blocks':>6} {'|z|>4':>6} "
           f"{'noiseless':>9} {'lobe s':>7} {'Mitsuba s':>9} {'verdict':>8} {'expected':>9}")

@@ -47,25 +47,49 @@ def load(path, overrides):
             raise ValueError(f"{path}: materials.{name}: unknown type {m['type']}")
     base = os.path.dirname(path)
     for i, sh in enumerate(s.get("shapes", [])):
-        if "tangent" in sh or "tangent_rotation" in sh:
-            raise ValueError(f"{path}: shapes[{i}]: a tangent rule of its own has no translation here")
+        if "tangent_rotation" in sh:
+            raise ValueError(f"{path}: shapes[{i}]: tangent_rotation has no translation here")
+        # lobe's default tangent rules (README's scene format), unless the shape names its own
+        default = {"quad": lambda: ("along", normalize(sh["edge1"])),
+                   "sphere": lambda: ("around", [0.0, 1.0, 0.0]),
+                   "cylinder": lambda: ("around", normalize(sh["axis"])),
+                   "mesh": lambda: ("around", [0.0, 1.0, 0.0])}  # for meshes without texture coordinates
+        if sh["type"] not in default:
+            raise ValueError(f"{path}: shapes[{i}]: type {sh['type']} has no translation here")
+        tangent = sh.get("tangent")
+        if tangent is None:
+            tangent = default[sh["type"]]()
+        elif isinstance(tangent, dict) and len(tangent) == 1 and next(iter(tangent)) in ("around", "along"):
+            rule, axis = next(iter(tangent.items()))
+            tangent = (rule, normalize(axis))
+        else:
+            raise ValueError(f"{path}: shapes[{i}].tangent = {tangent!r} has no translation here")
         if sh["type"] == "quad":
             scene["shapes"].append({"type": "quad", "corner": sh["corner"], "edge1": sh["edge1"], "edge2": sh["edge2"],
-                                    "material": sh["material"], "tangent": ("along", normalize(sh["edge1"]))})
+                                    "material": sh["material"], "tangent": tangent})
+        elif sh["type"] == "sphere":
+            scene["shapes"].append({"type": "sphere", "center": sh["center"], "radius": sh["radius"],
+                                    "material": sh["material"], "tangent": tangent})
+        elif sh["type"] == "cylinder":
+            scene["shapes"].append({"type": "cylinder", "base": sh["base"], "axis": sh["axis"], "radius": sh["radius"],
+                                    "material": sh["material"], "tangent": tangent})
         elif sh["type"] == "mesh":
             file = os.path.join(base, sh["file"])
             with open(file) as f:
-                has_normals = any(line.startswith("vn ") for line in f)
+                lines = f.read().splitlines()
+            has_normals = any(line.startswith("vn ") for line in lines)
+            if "tangent" not in sh and any(line.startswith("vt ") for line in lines):
+                raise ValueError(f"{path}: shapes[{i}]: tangents from texture coordinates have no translation here")
             scene["shapes"].append({
                 "type": "mesh", "file": os.path.abspath(file), "normals": has_normals,
                 "translate": sh.get("translate", [0, 0, 0]), "scale": sh.get("scale", 1.0),
-                "rotate_y": sh.get("rotate_y", 0.0), "material": sh["material"],
-                # lobe's rule for a mesh without texture coordinates (none of the bench's has them)
-                "tangent": ("around", [0.0, 1.0, 0.0]),
+                "rotate_y": sh.get("rotate_y", 0.0), "material": sh["material"], "tangent": tangent,
             })
-        else:
-            raise ValueError(f"{path}: shapes[{i}]: type {sh['type']} has no translation here")
-    for l in s.get("lights", []):
+    if "map" in s.get("environment", {}):
+        raise ValueError(f"{path}: environment.map has no translation here")
+    for i, l in enumerate(s.get("lights", [])):
+        if l.get("type", "quad") != "quad":
+            raise ValueError(f"{path}: lights[{i}]: type {l['type']} has no translation here")
         scene["lights"].append({"corner": l["corner"], "edge1": l["edge1"], "edge2": l["edge2"], "radiance": rgb(l["radiance"])})
     return scene
 
