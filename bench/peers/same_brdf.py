@@ -4,8 +4,9 @@ Ashikhmin–Shirley materials, metals and dielectrics, anisotropic on meshes and
 
     bash bench/peers/run.sh --same-brdf [--spp N] [--only default,bunny-metal,...]
 
-The cases are the default scene, figures 1 and 2 (spheres, an open cylinder, explicit
-tangent rules), and bench scenes with their object's material replaced. Each case renders
+The cases are the default scene and the paper's figures as their scene files have them
+(spheres, open cylinders, an explicit tangent rule, an environment alone), two bench scenes
+as they are (Lambert), and bench scenes with their object's material replaced. Each case renders
 with lobe (its independent sampler, with the variance layer) and twice with
 Mitsuba's llvm variant (seeds 1 and 2). The difference of each 16×16 block's mean (per
 channel) is divided by its standard error, from lobe's per-pixel variance over spp and, for
@@ -57,6 +58,11 @@ CASES = [
     ("default", "default.toml", [], [], True),
     ("fig1", "fig1.toml", [], [], True),
     ("fig2", "fig2.toml", [], [], True),
+    ("fig3", "fig3.toml", [], [], True),
+    ("fig4", "fig4.toml", [], [], True),
+    ("fig6", "fig6.toml", [], [], True),
+    ("bunny-lambert", "bench/bunny.toml", [], [], True),
+    ("cornell-lambert", "bench/cornell.toml", [], [], True),
     ("bunny-metal", "bench/bunny.toml", METAL, [], True),
     ("bunny-dielectric", "bench/bunny.toml", DIELECTRIC, [], True),
     ("spheres-metal", "bench/spheres.toml", METAL, [], True),
