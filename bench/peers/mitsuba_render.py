@@ -1,6 +1,6 @@
 """Renders a lobe bench scene with Mitsuba 3 and prints its render time as JSON.
 
-    python mitsuba_render.py VARIANT SCENE.toml OUT.exr RUNS [--brdf exact|beckmann] [--keep-runs] [-D key=value ...]
+    python mitsuba_render.py VARIANT SCENE.toml OUT.exr RUNS [--brdf exact|beckmann] [--keep-runs] [--seed S] [-D key=value ...]
 
 Same camera, film, spp, path length and box filter as lobe; no Russian roulette when the
 scene turns it off; every surface two-sided as lobe's are. An Ashikhmin–Shirley material is
@@ -92,6 +92,7 @@ def main():
     ap.add_argument("runs", type=int)
     ap.add_argument("--brdf", choices=["exact", "beckmann"], default="exact")
     ap.add_argument("--keep-runs", action="store_true", help="also write each run's image, OUT less .exr + .runK.exr")
+    ap.add_argument("--seed", type=int, default=0, help="run k (0 the llvm warm-up) renders with seed SEED + k")
     ap.add_argument("-D", dest="defines", action="append", default=[])
     args = ap.parse_args()
     variant, path, out, runs, exact, defines = args.variant, args.scene, args.out, args.runs, args.brdf == "exact", args.defines
@@ -108,7 +109,7 @@ def main():
     times = []
     for k in range(runs + warm_up):
         t = time.perf_counter()
-        image = mi.render(scene, seed=k)
+        image = mi.render(scene, seed=args.seed + k)
         dr.eval(image)
         dr.sync_thread()
         if k >= warm_up:

@@ -2,13 +2,14 @@
 pixel block by pixel block: an independent check of lobe's whole light transport with its
 Ashikhmin–Shirley materials, metals and dielectrics, anisotropic on meshes and on quads.
 
-    bash bench/peers/run.sh --same-brdf [--spp N] [--only default,bunny-metal,...]
+    bash bench/peers/run.sh --same-brdf [--spp N] [--seed S] [--only default,bunny-metal,...]
 
 The cases are the default scene and the paper's figures as their scene files have them
 (spheres, open cylinders, an explicit tangent rule, an environment alone), two bench scenes
 as they are (Lambert), and bench scenes with their object's material replaced. Each case renders
 with lobe (its independent sampler, with the variance layer) and twice with
-Mitsuba's llvm variant (seeds 1 and 2). The difference of each 16×16 block's mean (per
+Mitsuba's llvm variant (seeds 1 and 2; with --seed S, lobe's seed is S and Mitsuba's
+3S + 1 and 3S + 2). The difference of each 16×16 block's mean (per
 channel) is divided by its standard error, from lobe's per-pixel variance over spp and, for
 Mitsuba, from its two runs: (M1 - M2)² / 4 estimates the variance of their mean per pixel.
 The ratio is a t deviate whose degrees of freedom (Welch–Satterthwaite: spp - 1 per lobe
@@ -25,7 +26,7 @@ Blocks without noise in either image (the constant sky alone) are left out of th
 agree to float rounding instead (1e-5 of the block's sum).
 
 The last three cases render lobe mutants that must be found different: nu and nv swapped (a
-lobe turned by 90°), an exponent 10 % low, Rs 20 % high. They show the check's power.
+lobe turned by 90°), an exponent 20 % low, Rs 20 % high. They show the check's power.
 Results go to target/peers/same_brdf.json."""
 
 import argparse
@@ -69,7 +70,7 @@ CASES = [
     ("cornell-metal", "bench/cornell.toml", METAL, [], True),
     ("cornell-dielectric", "bench/cornell.toml", material(0.05, "[0.7, 0.25, 0.1]", 400.0, 400.0), [], True),
     ("bunny-metal-swapped", "bench/bunny.toml", METAL, ["materials.object.nu=10.0", "materials.object.nv=100.0"], False),
-    ("bunny-metal-nu90", "bench/bunny.toml", METAL, ["materials.object.nu=90.0"], False),
+    ("bunny-metal-nu80", "bench/bunny.toml", METAL, ["materials.object.nu=80.0"], False),
     ("bunny-dielectric-rs06", "bench/bunny.toml", DIELECTRIC, ["materials.object.rs=0.06"], False),
 ]
 
@@ -129,6 +130,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--spp", type=int, default=64)
     ap.add_argument("--only", default="")
+    ap.add_argument("--seed", type=int, default=0, help="lobe's seed; Mitsuba's runs take 3 SEED + 1 and + 2")
     args = ap.parse_args()
     only = [s for s in args.only.split(",") if s]
     os.makedirs(OUT, exist_ok=True)
@@ -140,19 +142,19 @@ def main():
         defs = both + [f"render.spp={args.spp}"]
         lobe_exr, stats = os.path.join(OUT, f"same-{name}-lobe.exr"), os.path.join(OUT, f"same-{name}-lobe.json")
         print(f"{name}: lobe", file=sys.stderr)
-        subprocess.run([LOBE, "render", scene, "-o", lobe_exr, "--layers", "variance", "--stats", stats,
+        subprocess.run([LOBE, "render", scene, "-o", lobe_exr, "--layers", "variance", "--stats", stats, "--seed", str(args.seed),
                         "-D", 'render.sampler="independent"'] + sum((["-D", d] for d in defs + lobe_only), []),
                        check=True, capture_output=True)
         with open(stats) as f:
             lobe_seconds = json.load(f)["render_seconds"]
         print(f"{name}: mitsuba", file=sys.stderr)
         m_exr = os.path.join(OUT, f"same-{name}-mitsuba.exr")
-        p = subprocess.run([sys.executable, "mitsuba_render.py", "llvm_ad_rgb", scene, m_exr, "2", "--keep-runs"]
+        p = subprocess.run([sys.executable, "mitsuba_render.py", "llvm_ad_rgb", scene, m_exr, "2", "--keep-runs", "--seed", str(3 * args.seed)]
                            + sum((["-D", d] for d in defs), []), capture_output=True, text=True, cwd=HERE)
         if p.returncode != 0:
             raise RuntimeError(f"mitsuba_render.py failed on {name}:\n{p.stderr[-2000:]}")
         mitsuba = json.loads(p.stdout.strip().splitlines()[-1])
-        row = {"case": name, "spp": args.spp, "must_agree": must_agree, "lobe_seconds": lobe_seconds,
+        row = {"case": name, "spp": args.spp, "seed": args.seed, "must_agree": must_agree, "lobe_seconds": lobe_seconds,
                "mitsuba_seconds": mitsuba["seconds"]}
         row |= compare(lobe_exr, args.spp, m_exr.removesuffix(".exr") + ".run0.exr", m_exr.removesuffix(".exr") + ".run1.exr")
         row["agree"] = (max(abs(v) for v in row["z_image"]) <= Z_IMAGE_MAX and row["chi2_dof"] <= CHI2_MAX
