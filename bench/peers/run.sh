@@ -5,7 +5,7 @@
 #   bash bench/peers/run.sh                  # everything: ~30 min on 2 cores
 #   bash bench/peers/run.sh --only bunny --no-scalar
 #   bash bench/peers/run.sh --rays-only      # rays and BVH builds beside Embree only: ~1.5 min
-#   bash bench/peers/run.sh --same-brdf      # images against Mitsuba with lobe's BRDF (same_brdf.py)
+#   bash bench/peers/run.sh --same-brdf      # images against Mitsuba with lobe's BRDF (same_brdf.py): ~6 min
 #
 # Installs the peers from PyPI into target/peers-venv (once). Mitsuba's llvm variant needs a
 # shared libLLVM: Debian 12's LLVM 14 and 15 abort on AVX-512 machines ("Cannot select ...
