@@ -23,11 +23,12 @@ def triple(text):
 class AshikhminShirley(mi.BSDF):
     def __init__(self, props):
         mi.BSDF.__init__(self, props)
+        rd = triple(props["rd"])
         self.rs = mi.Color3f(*triple(props["rs"]))
-        self.rd = mi.Color3f(*triple(props["rd"]))
+        self.rd = mi.Color3f(*rd)
         self.nu = float(props["nu"])
         self.nv = float(props["nv"])
-        self.metal = all(x == 0 for x in triple(props["rd"]))
+        self.metal = all(x == 0 for x in rd)
         rule, *axis = str(props["tangent"]).split()
         if rule not in ("around", "along") or len(axis) != 3:
             raise ValueError(f"tangent = {props['tangent']!r}: expected 'around X Y Z' or 'along X Y Z'")
@@ -61,19 +62,18 @@ class AshikhminShirley(mi.BSDF):
 
     # --- the BRDF ----------------------------------------------------------------------------
 
-    def exponent_power(self, h, u):
-        """(n·h)^(nu cos²φ + nv sin²φ), and that exponent (eqs. 2 and 4)."""
+    def half(self, wi, wo, u):
+        """k·h and (n·h)^(nu cos²φ + nv sin²φ), which value and density share (eqs. 2, 4, 6)."""
+        h = dr.normalize(wi + wo)
         hu = h.x * u.x + h.y * u.y
         hv = -h.x * u.y + h.y * u.x
         s2 = hu * hu + hv * hv
         e = dr.select(s2 > 0, (self.nu * hu * hu + self.nv * hv * hv) / dr.select(s2 > 0, s2, 1.0), 0.0)
-        return dr.power(dr.maximum(h.z, 0.0), e)
+        return dr.dot(wi, h), dr.power(dr.maximum(h.z, 0.0), e)
 
-    def rho(self, wi, wo, u):
-        h = dr.normalize(wi + wo)
-        kh = dr.dot(wi, h)
+    def rho(self, wi, wo, kh, power):
         schlick = self.rs + (1.0 - self.rs) * dr.power(1.0 - kh, 5.0)  # eq. 3
-        spec = math.sqrt((self.nu + 1) * (self.nv + 1)) / (8 * math.pi) * self.exponent_power(h, u) \
+        spec = math.sqrt((self.nu + 1) * (self.nv + 1)) / (8 * math.pi) * power \
             / (kh * dr.maximum(wi.z, wo.z)) * schlick  # eq. 2
         if self.metal:
             return spec
@@ -81,16 +81,10 @@ class AshikhminShirley(mi.BSDF):
         diffuse = 28.0 / (23.0 * math.pi) * self.rd * (1.0 - self.rs) * fade(wi.z) * fade(wo.z)  # eq. 5
         return spec + diffuse
 
-    def pdf_lobe(self, wi, wo, u):
-        """Eqs. 6 and 8: p_h(h) / (4 k·h)."""
-        h = dr.normalize(wi + wo)
-        p_h = math.sqrt((self.nu + 1) * (self.nv + 1)) / (2 * math.pi) * self.exponent_power(h, u)
-        return p_h / (4 * dr.dot(wi, h))
-
-    def pdf_front(self, wi, wo, u):
-        cosine = dr.maximum(wo.z, 0.0) / math.pi
-        lobe = self.pdf_lobe(wi, wo, u)
-        return self.w_lobe * lobe + (1 - self.w_lobe) * cosine
+    def density(self, wo, kh, power):
+        """The mixture's density: the lobe's p_h(h) / (4 k·h) (eqs. 6 and 8) and cosine's."""
+        lobe = math.sqrt((self.nu + 1) * (self.nv + 1)) / (2 * math.pi) * power / (4 * kh)
+        return self.w_lobe * lobe + (1 - self.w_lobe) * (dr.maximum(wo.z, 0.0) / math.pi)
 
     def sample_half(self, xi, u):
         """Eqs. 9 and 10 over the four quadrants, in the shading frame's coordinates."""
@@ -108,20 +102,17 @@ class AshikhminShirley(mi.BSDF):
 
     # --- Mitsuba's interface -----------------------------------------------------------------
 
-    def eval(self, ctx, si, wo, active=True):
+    def eval_pdf(self, ctx, si, wo, active=True):
         wi, wo_f, _ = self.front(si, wo)
-        u = self.tangent(si)
+        kh, power = self.half(wi, wo_f, self.tangent(si))
         ok = active & (wi.z > 0) & (wo_f.z > 0)
-        return dr.select(ok, self.rho(wi, wo_f, u) * wo_f.z, 0.0)
+        return dr.select(ok, self.rho(wi, wo_f, kh, power) * wo_f.z, 0.0), dr.select(ok, self.density(wo_f, kh, power), 0.0)
+
+    def eval(self, ctx, si, wo, active=True):
+        return self.eval_pdf(ctx, si, wo, active)[0]
 
     def pdf(self, ctx, si, wo, active=True):
-        wi, wo_f, _ = self.front(si, wo)
-        u = self.tangent(si)
-        ok = active & (wi.z > 0) & (wo_f.z > 0)
-        return dr.select(ok, self.pdf_front(wi, wo_f, u), 0.0)
-
-    def eval_pdf(self, ctx, si, wo, active=True):
-        return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
+        return self.eval_pdf(ctx, si, wo, active)[1]
 
     def sample(self, ctx, si, sample1, sample2, active=True):
         wi, _, back = self.front(si, mi.Vector3f(0, 0, 1))
@@ -131,14 +122,15 @@ class AshikhminShirley(mi.BSDF):
         cosine_wo = mi.warp.square_to_cosine_hemisphere(sample2)
         wo_f = dr.select(sample1 < self.w_lobe, lobe_wo, cosine_wo)
         ok = active & (wi.z > 0) & (wo_f.z > 0)
-        pdf = self.pdf_front(wi, wo_f, u)
+        kh, power = self.half(wi, wo_f, u)
+        pdf = self.density(wo_f, kh, power)
         bs = mi.BSDFSample3f()
         bs.wo = mi.Vector3f(wo_f.x, wo_f.y, dr.select(back, -wo_f.z, wo_f.z))
         bs.pdf = dr.select(ok, pdf, 0.0)
         bs.eta = 1.0
         bs.sampled_type = mi.UInt32(+mi.BSDFFlags.GlossyReflection)
         bs.sampled_component = mi.UInt32(0)
-        weight = dr.select(ok & (pdf > 0), self.rho(wi, wo_f, u) * wo_f.z / dr.select(pdf > 0, pdf, 1.0), 0.0)
+        weight = dr.select(ok & (pdf > 0), self.rho(wi, wo_f, kh, power) * wo_f.z / dr.select(pdf > 0, pdf, 1.0), 0.0)
         return bs, weight
 
     def traverse(self, callback):

@@ -112,7 +112,8 @@ def compare(lobe_exr, spp, m1_exr, m2_exr):
     var = var_L + var_M + (1e-4 + 1e-3 * np.abs(M)) ** 2
     # Welch–Satterthwaite: lobe's pixel variances have spp - 1 degrees of freedom, Mitsuba's 1.
     spread = var_L ** 2 / (spp - 1) + var_M ** 2
-    z_image = normal_z((L - M).sum(axis=(0, 1)), var.sum(axis=(0, 1)), var.sum(axis=(0, 1)) ** 2 / spread.sum(axis=(0, 1)))
+    image_var = var.sum(axis=(0, 1))
+    z_image = normal_z((L - M).sum(axis=(0, 1)), image_var, image_var ** 2 / spread.sum(axis=(0, 1)))
     diff, block_var, block_spread = blocks(L - M), blocks(var), blocks(spread)
     # Blocks with no noise on either side (the sky alone) must agree to float rounding.
     exact = blocks(var_L + var_M) == 0
