@@ -42,6 +42,21 @@ def image_mean(path):
     return float(np.array(mi.Bitmap(path))[..., :3].mean())
 
 
+def cpu():
+    """The processor and its widest vector extension: the machine kind's hosts differ in both
+    (an Intel Xeon with AVX-512, an AMD EPYC with AVX2), and Mitsuba's llvm variant compiles
+    its kernel as wide as the host's vectors (16 lanes with AVX-512, 8 with AVX2), so a run's
+    ratios hold for the host they were measured on."""
+    info = {}
+    with open("/proc/cpuinfo") as f:
+        for line in f:
+            key, _, value = line.partition(":")
+            info.setdefault(key.strip(), value.strip())
+    flags = info.get("flags", "").split()
+    simd = next((x for x in ("avx512f", "avx2", "sse4_2") if x in flags), "sse2")
+    return f"{info.get('model name', '?')}, {simd}"
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
@@ -59,7 +74,7 @@ def main():
                      + (["--spp", "1", "--scaling-spp", "1"] if args.rays_only else []))
     import mitsuba as mi
     mi.set_variant("scalar_rgb")
-    results = {"threads": bench["threads"], "scenes": []}
+    results = {"threads": bench["threads"], "cpu": cpu(), "scenes": []}
     for sc in bench["scenes"]:
         name, file = sc["scene"], sc["file"]
         emb = run_json([PY, "embree_rays.py", OUT, name])
@@ -99,6 +114,8 @@ def main():
                     print(f"{tag}: {peer} failed: {e}", file=sys.stderr)
                     continue
                 row[peer] = {"seconds": r["seconds"], "runs": r["runs"], "mean_ratio": image_mean(exr) / base}
+                if r.get("llvm_target"):
+                    results["mitsuba_llvm_target"] = r["llvm_target"]
             entry["variants"].append(row)
         results["scenes"].append(entry)
     with open(os.path.join(OUT, "results.json"), "w") as f:
@@ -107,6 +124,9 @@ def main():
 
 
 def report(results):
+    llvm = results.get("mitsuba_llvm_target")
+    print(f"on {results.get('cpu', 'an unrecorded processor')}"
+          + (f"; Mitsuba llvm compiled for {llvm['cpu']}, {llvm['vector_width']} lanes" if llvm else ""))
     if any(e["variants"] for e in results["scenes"]):
         print(f"render seconds, {results['threads']} threads, 512x512, 64 spp, 8 path segments; "
               "ratio = peer time / lobe time (> 1: lobe faster); mean = peer image mean / lobe's; "

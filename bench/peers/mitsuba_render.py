@@ -12,6 +12,7 @@ llvm, after one untimed warm-up render (its JIT compilation). Scene loading is n
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -84,6 +85,20 @@ def to_mitsuba(s, exact=True):
     return d
 
 
+def llvm_target():
+    """The CPU and vector width the llvm variant compiles its kernels for (it follows the host:
+    16 lanes with AVX-512, 8 with AVX2). Dr.Jit's Python API does not expose them; its core
+    library does, under C++ names."""
+    import ctypes
+    try:
+        lib = ctypes.CDLL(os.path.join(os.path.dirname(dr.__file__), "libdrjit-core.so"))
+        width, cpu = lib._Z21jit_llvm_vector_widthv, lib._Z19jit_llvm_target_cpuv
+    except (OSError, AttributeError):
+        return None
+    width.restype, cpu.restype = ctypes.c_uint32, ctypes.c_char_p
+    return {"cpu": cpu().decode(), "vector_width": width()}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("variant")
@@ -100,7 +115,7 @@ def main():
     import ashikhmin_shirley  # its class derives from the variant's BSDF
     ashikhmin_shirley.register()
     if variant.startswith("llvm"):
-        dr.set_thread_count(int(__import__("os").environ.get("THREADS", "0")) or __import__("os").cpu_count())
+        dr.set_thread_count(int(os.environ.get("THREADS", "0")) or os.cpu_count())
     s = bench_scene.load(path, defines)
     t = time.perf_counter()
     scene = mi.load_dict(to_mitsuba(s, exact))
@@ -117,7 +132,10 @@ def main():
             if args.keep_runs:
                 mi.util.write_bitmap(out.removesuffix(".exr") + f".run{k - warm_up}.exr", image, write_async=False)
     mi.util.write_bitmap(out, image, write_async=False)
-    print(json.dumps({"variant": variant, "load_seconds": load, "seconds": statistics.median(times), "runs": times}))
+    result = {"variant": variant, "load_seconds": load, "seconds": statistics.median(times), "runs": times}
+    if variant.startswith("llvm"):
+        result["llvm_target"] = llvm_target()
+    print(json.dumps(result))
 
 
 if __name__ == "__main__":
