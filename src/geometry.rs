@@ -1,7 +1,7 @@
 //! Primitives and their ray intersections: watertight triangles and the analytic sphere,
 //! open cylinder and parallelogram ("quad"). A scene models a sphere as a sphere.
 
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec3A, Vec4};
 use obvhs::aabb::Aabb;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,7 +73,7 @@ impl Primitive {
     /// The ray parameter of the first intersection in (tmin, tmax), or infinity.
     #[inline]
     pub fn intersect(&self, ray: &Ray, tmin: f32, tmax: f32) -> f32 {
-        let (o, d) = (ray.o, ray.d);
+        let (o, d) = (Vec3::from(ray.o), Vec3::from(ray.d));
         let t = match *self {
             Primitive::Triangle(v) => intersect_triangle(v, ray).map_or(f32::INFINITY, |(t, _)| t),
             Primitive::Sphere { center, radius } => intersect_sphere(center, radius, o, d, tmin, tmax),
@@ -140,12 +140,16 @@ pub fn quad_hit(q: [Vec3; 3], st: Vec2) -> Hit {
 /// triangle: the axis permutation that makes the largest direction component z (x and y
 /// swapped when it is negative, which keeps the winding) and the shear that maps the
 /// direction to +z (Woop, Benthin, Wald, JCGT 2013, §3).
+///
+/// Its vectors are 16-byte `Vec3A`s: with 12-byte `Vec3`s the ray was copied in 8- and 4-byte
+/// pieces and read back as 16-byte vectors, a load the store buffer cannot forward, and those
+/// stalls were the hottest instructions of `Accel::intersect` (docs/performance.md).
 #[derive(Clone, Copy, Debug)]
 pub struct Ray {
-    pub o: Vec3,
-    pub d: Vec3,
+    pub o: Vec3A,
+    pub d: Vec3A,
     /// (sx, sy, sz) of the paper, in the permuted axes.
-    shear: Vec3,
+    shear: Vec3A,
     /// The permutation (kx, ky, kz): `intersect_triangle` dispatches on it to a copy with
     /// constant indices, `Triangle4` indexes its lanes with it at run time.
     axes: [u8; 3],
@@ -160,8 +164,8 @@ impl Ray {
         if negative {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let shear = Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-        Ray { o, d, shear, axes: [kx as u8, ky as u8, kz as u8] }
+        let shear = Vec3A::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+        Ray { o: o.into(), d: d.into(), shear, axes: [kx as u8, ky as u8, kz as u8] }
     }
 }
 
@@ -184,9 +188,9 @@ pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
 
 #[inline(always)]
 fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
-    let Vec3 { x: sx, y: sy, z: sz } = ray.shear;
+    let (sx, sy, sz) = (ray.shear.x, ray.shear.y, ray.shear.z);
     let rel = |p: Vec3| {
-        let q = p - ray.o;
+        let q = p - Vec3::from(ray.o);
         Vec3::new(q[KX] - sx * q[KZ], q[KY] - sy * q[KZ], sz * q[KZ])
     };
     let (a, b, c) = (rel(v[0]), rel(v[1]), rel(v[2]));
