@@ -606,7 +606,10 @@ impl Accel {
 
     /// The nearest intersection along o + t·d with t in (0, tmax); none for a ray with a
     /// non-finite component.
-    #[inline]
+    // Inlined into the path loop: called, it returned the intersection through memory in
+    // 4-byte stores that the loop read back 8 and 16 bytes at a time, a stalled load
+    // (integrator.rs says more; docs/performance.md has the measurement).
+    #[inline(always)]
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
         if !finite(o, d) {
             return None;
