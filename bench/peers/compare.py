@@ -45,7 +45,7 @@ def image_mean(path):
 def cpu():
     """The processor and its widest vector extension: the machine kind's hosts differ in both
     (an Intel Xeon with AVX-512, an AMD EPYC with AVX2), and Mitsuba's llvm variant compiles
-    its kernel as wide as the host's vectors (16 lanes with AVX-512, 8 with AVX2), so a run's
+    its kernel as wide as the host's vectors (8 lanes on that AMD host), so a run's
     ratios hold for the host they were measured on."""
     info = {}
     with open("/proc/cpuinfo") as f:

@@ -87,7 +87,7 @@ def to_mitsuba(s, exact=True):
 
 def llvm_target():
     """The CPU and vector width the llvm variant compiles its kernels for (it follows the host:
-    16 lanes with AVX-512, 8 with AVX2). Dr.Jit's Python API does not expose them; its core
+    8 lanes on an AMD host with AVX2). Dr.Jit's Python API does not expose them; its core
     library does, under C++ names."""
     import ctypes
     try:
