@@ -189,8 +189,9 @@ pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
 #[inline(always)]
 fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
     let (sx, sy, sz) = (ray.shear.x, ray.shear.y, ray.shear.z);
+    let o = Vec3::from(ray.o);
     let rel = |p: Vec3| {
-        let q = p - Vec3::from(ray.o);
+        let q = p - o;
         Vec3::new(q[KX] - sx * q[KZ], q[KY] - sy * q[KZ], sz * q[KZ])
     };
     let (a, b, c) = (rel(v[0]), rel(v[1]), rel(v[2]));

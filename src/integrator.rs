@@ -7,11 +7,11 @@
 //! Russian roulette from the `rr_depth`-th interaction on (`RR_DEPTH` by default). `max_bounces` counts surface
 //! interactions: 1 is direct lighting only.
 //!
-//! The steps of a hit (`Accel::intersect`, `Accel::hit`, `Scene::shade`, `Lights::sample`, `Material::sample`) are
-//! inlined into this loop. Called, they returned their structs through memory, and the loop
-//! read them back before the stores had landed: store-forwarding stalls were the hottest
-//! instructions of a profile. Inlined, the values stay in registers (Cornell box 1.85 → 1.67 s,
-//! docs/performance.md).
+//! The steps of a hit (`Accel::intersect`, `Accel::hit`, `Scene::shade`, `Lights::sample`,
+//! `Material::sample`) are inlined into this loop. Called, they returned their structs through
+//! memory, and the loop read them back before the stores had landed: store-forwarding stalls
+//! were the hottest instructions of a profile. Inlined, the values stay in registers (Cornell
+//! box 1.85 → 1.67 s, docs/performance.md).
 
 use crate::scene::Scene;
 use glam::Vec3;
