@@ -170,7 +170,7 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
         let n = if hit.ng.dot(d) < 0.0 { hit.ng } else { -hit.ng };
         let wi = Frame::from_normal(n).to_world(sample_cosine_hemisphere(sampler.get2()));
         bounce.push(Ray { o: hit.spawn_origin(wi), d: wi, tmax: f32::INFINITY });
-        if let Some(ls) = scene.lights.sample(hit.p, sampler.get1(), sampler.get2()) {
+        if let Some(ls) = scene.lights.sample(hit.p, sampler.get2()) {
             let (o, d, tmax) = ls.shadow_ray(&hit);
             shadow.push(Ray { o, d, tmax });
         }

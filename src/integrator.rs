@@ -89,7 +89,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
-        if let Some(ls) = lights.sample(hit.p, sampler.get1(), sampler.get2()) {
+        if let Some(ls) = lights.sample(hit.p, sampler.get2()) {
             if ls.wi.dot(sp.ng) > 0.0 {
                 let wi = sp.frame.to_local(ls.wi);
                 let e = sp.material.eval(wo, wi, settings.sampling);

@@ -230,12 +230,17 @@ impl Lights {
         }
     }
 
-    /// Picks a light by power with `u_pick` and a point on it with `u`, as seen from `p`.
+    /// Picks a light by power with `u.x` and a point on it with (u.x rescaled to the light's
+    /// share of [0, 1), u.y), as seen from `p`. One 2D number for both (Mitsuba's sample
+    /// reuse): a number of its own for the pick left each light a random subset of a pixel's
+    /// stratified points, no longer stratified on the light (docs/performance.md: it doubled the
+    /// bunny's error at 64 spp).
     // Inlined into the path loop (integrator.rs says why).
     #[inline(always)]
-    pub fn sample(&self, p: Vec3, u_pick: f32, u: Vec2) -> Option<LightSample> {
+    pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
         let pick = self.pick.as_ref()?;
-        let (i, _) = pick.sample_discrete(u_pick);
+        let (i, rescaled) = pick.sample_discrete(u.x);
+        let u = Vec2::new(rescaled, u.y);
         let pick_pdf = pick.discrete_pdf(i);
         if i == self.area.len() {
             let env = self.environment.as_ref()?;
@@ -259,6 +264,35 @@ impl Lights {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A pixel's 64 Sobol points drawn on two lights of equal power put 32 on each, and those
+    /// stay a (0, 5, 2)-net on the light: one point in every cell of each 2^a × 2^(5−a) grid.
+    /// A number of its own for the pick gave each light a random half of the points instead,
+    /// which leaves cells empty and others doubled.
+    #[test]
+    fn each_light_keeps_its_share_of_a_pixels_points_stratified() {
+        let quad = |x: f32| Primitive::Quad { corner: Vec3::new(x, 2.0, 0.0), edge1: Vec3::X, edge2: Vec3::Z };
+        let area = (0..2).map(|i| AreaLight::new(i, quad(3.0 * i as f32), Vec3::ONE).unwrap()).collect();
+        let lights = Lights::new(area, None, 10.0);
+        let mut on = [Vec::new(), Vec::new()];
+        for k in 0..64 {
+            let mut sampler = crate::sampler::Sampler::new(crate::sampler::SamplerKind::Sobol, 5, 77, k);
+            let point = lights.sample(Vec3::ZERO, sampler.get2()).unwrap().point.unwrap();
+            let light = usize::from(point.x >= 3.0);
+            on[light].push(Vec2::new(point.x - 3.0 * light as f32, point.z));
+        }
+        for (light, points) in on.iter().enumerate() {
+            assert_eq!(points.len(), 32, "light {light}");
+            for a in 0..=5 {
+                let (nx, ny) = (1usize << a, 1usize << (5 - a));
+                let mut cells = vec![0; nx * ny];
+                for p in points {
+                    cells[((p.y * ny as f32) as usize).min(ny - 1) * nx + ((p.x * nx as f32) as usize).min(nx - 1)] += 1;
+                }
+                assert!(cells.iter().all(|&c| c == 1), "light {light}, {nx}×{ny} cells: {cells:?}");
+            }
+        }
+    }
 
     #[test]
     fn latlong_round_trips() {

@@ -104,7 +104,14 @@ fn lobe_sampling_fails_on_diffuse_surfaces_near_grazing() {
 }
 
 /// On every stored reference the mixture is within 0.8× of the better single strategy's
-/// efficiency and is never the worst (64 spp against the 4096-spp references).
+/// efficiency and is never the worst (64 spp against the 4096-spp references) where the two
+/// single strategies differ by more than the estimate's noise. One render's efficiency
+/// scatters from seed to seed by 9–14 % (standard deviation over seeds 3–8 on fig4, where
+/// the nu = 5 lobe is nearly the cosine: mis 1.71–2.19e-3, lobe 1.57–2.21e-3, cosine
+/// 1.69–2.22e-3), so a ratio of two by ~17 %: single strategies within `TIE` of each other are
+/// a tie (fig4, 1.08–1.16), where "worst" is the noise's pick. The others differ by 1.7× at least.
+const TIE: f64 = 1.5;
+
 #[test]
 fn the_mixture_is_never_far_behind_and_never_worst() {
     for r in lobe::figures::REFERENCES {
@@ -117,9 +124,11 @@ fn the_mixture_is_never_far_behind_and_never_worst() {
             1.0 / (errors(&film.mean(), &reference).0 * film.rays as f64)
         };
         let (mis, lobe, cosine) = (eff("mis"), eff("lobe"), eff("cosine"));
-        eprintln!("{}: mis / best single = {:.2}, mis / worst = {:.1}", r.name, mis / lobe.max(cosine), mis / lobe.min(cosine));
+        eprintln!("{}: mis / best single = {:.2}, mis / worst = {:.1} (mis {mis:.4e} lobe {lobe:.4e} cosine {cosine:.4e})", r.name, mis / lobe.max(cosine), mis / lobe.min(cosine));
         assert!(mis >= 0.8 * lobe.max(cosine), "{}: mis {mis:.3e}, lobe {lobe:.3e}, cosine {cosine:.3e}", r.name);
-        assert!(mis > lobe.min(cosine), "{}: mis {mis:.3e} is the worst", r.name);
+        if lobe.max(cosine) > TIE * lobe.min(cosine) {
+            assert!(mis > lobe.min(cosine), "{}: mis {mis:.3e} is the worst", r.name);
+        }
     }
 }
 
