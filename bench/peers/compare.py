@@ -10,7 +10,8 @@ Beside each peer's time is the ratio of its image mean to lobe's: ~1.000 says th
 rendered the same scene. Mitsuba's llvm variant renders the glossy variants with the same
 BRDF (ashikhmin_shirley.py, compiled into its kernel); Mitsuba scalar and Cycles with an
 anisotropic Beckmann conductor of matching width, not Ashikhmin–Shirley, so their glossy
-means differ by design. Results go to target/peers/results.json."""
+means differ by design. Results go to target/peers/results.json. LOBE=path runs another lobe
+binary (this script's and equal_error.py's), to set two builds side by side."""
 
 import argparse
 import json
@@ -22,7 +23,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 OUT = os.path.join(ROOT, "target", "peers")
-LOBE = os.path.join(ROOT, "target", "release", "lobe")
+LOBE = os.environ.get("LOBE", os.path.join(ROOT, "target", "release", "lobe"))
 PY = sys.executable
 # Medians whose runs differ by more than this factor are flagged.
 SPREAD = 1.3

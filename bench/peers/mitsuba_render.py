@@ -1,6 +1,6 @@
 """Renders a lobe bench scene with Mitsuba 3 and prints its render time as JSON.
 
-    python mitsuba_render.py VARIANT SCENE.toml OUT.exr RUNS [--brdf exact|beckmann] [--keep-runs] [--seed S] [-D key=value ...]
+    python mitsuba_render.py VARIANT SCENE.toml OUT.exr RUNS [--brdf exact|beckmann] [--sampler NAME] [--keep-runs] [--seed S] [-D key=value ...]
 
 Same camera, film, spp, path length and box filter as lobe; no Russian roulette when the
 scene turns it off; every surface two-sided as lobe's are. An Ashikhmin–Shirley material is
@@ -41,7 +41,7 @@ def bsdf(m, shape, exact):
     }}
 
 
-def to_mitsuba(s, exact=True):
+def to_mitsuba(s, exact=True, sampler="independent"):
     T = mi.ScalarTransform4f
     c = s["camera"]
     d = {
@@ -58,7 +58,7 @@ def to_mitsuba(s, exact=True):
             "fov_axis": "y",
             "to_world": T().look_at(origin=c["position"], target=c["look_at"], up=c.get("up", [0, 1, 0])),
             "film": {"type": "hdrfilm", "width": s["width"], "height": s["height"], "rfilter": {"type": "box"}, "pixel_format": "rgb"},
-            "sampler": {"type": "independent", "sample_count": s["spp"]},
+            "sampler": {"type": sampler, "sample_count": s["spp"]},
         },
     }
     for i, sh in enumerate(s["shapes"]):
@@ -108,6 +108,7 @@ def main():
     ap.add_argument("--brdf", choices=["exact", "beckmann"], default="exact")
     ap.add_argument("--keep-runs", action="store_true", help="also write each run's image, OUT less .exr + .runK.exr")
     ap.add_argument("--seed", type=int, default=0, help="run k (0 the llvm warm-up) renders with seed SEED + k")
+    ap.add_argument("--sampler", default="independent", help="Mitsuba's sampler plugin: independent (the default), stratified, multijitter, orthogonal, ldsampler")
     ap.add_argument("-D", dest="defines", action="append", default=[])
     args = ap.parse_args()
     variant, path, out, runs, exact, defines = args.variant, args.scene, args.out, args.runs, args.brdf == "exact", args.defines
@@ -118,7 +119,7 @@ def main():
         dr.set_thread_count(int(os.environ.get("THREADS", "0")) or os.cpu_count())
     s = bench_scene.load(path, defines)
     t = time.perf_counter()
-    scene = mi.load_dict(to_mitsuba(s, exact))
+    scene = mi.load_dict(to_mitsuba(s, exact, args.sampler))
     load = time.perf_counter() - t
     warm_up = 1 if variant.startswith("llvm") else 0
     times = []

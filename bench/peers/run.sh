@@ -6,6 +6,7 @@
 #   bash bench/peers/run.sh --only bunny --no-scalar
 #   bash bench/peers/run.sh --rays-only      # rays and BVH builds beside Embree only: ~1.5 min
 #   bash bench/peers/run.sh --same-brdf      # images against Mitsuba with lobe's BRDF (same_brdf.py): ~6 min
+#   bash bench/peers/run.sh --equal-error    # lobe and Mitsuba llvm at equal error, every sampler (equal_error.py)
 #
 # Installs the peers from PyPI into target/peers-venv (once). Mitsuba's llvm variant needs a
 # shared libLLVM: Debian 12's LLVM 14 and 15 abort on AVX-512 machines ("Cannot select ...
@@ -30,8 +31,8 @@ fi
 cargo build --release --quiet
 ./target/release/lobe bench --generate
 script=compare.py
-if [ "${1:-}" = "--same-brdf" ]; then
-    script=same_brdf.py
-    shift
-fi
+case "${1:-}" in
+    --same-brdf) script=same_brdf.py; shift ;;
+    --equal-error) script=equal_error.py; shift ;;
+esac
 exec "$venv/bin/python" "bench/peers/$script" "$@"
