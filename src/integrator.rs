@@ -103,7 +103,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
             }
         }
         // BRDF sample.
-        let Some(s) = sp.material.sample(wo, sampler.get1(), sampler.get2(), settings.sampling) else { break };
+        let Some(s) = sp.material.sample(wo, sampler.get2(), settings.sampling) else { break };
         let wi = sp.frame.to_world(s.wi);
         if wi.dot(sp.ng) <= 0.0 {
             break;

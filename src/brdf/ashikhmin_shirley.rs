@@ -233,15 +233,22 @@ impl AshikhminShirley {
         BrdfEval { f, pdf }
     }
 
-    pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
+    /// Picks the lobe or the cosine strategy with `u.x` (against `lobe_probability`) and draws
+    /// the direction with (u.x rescaled to the picked strategy's share of [0, 1), u.y). One 2D
+    /// number for both: with a number of its own for the pick, each strategy got a random
+    /// subset of a pixel's stratified points, no longer stratified (figure 3's dielectric: 1.5–1.7×
+    /// the error at 64 spp, docs/accuracy.md).
+    pub fn sample(&self, wo: Vec3, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
         if wo.z <= 0.0 {
             return None;
         }
-        let (wi, h, lobe) = if uc < self.lobe_probability(wo.z, sampling) {
-            let h = self.sample_half_vector(u);
+        let w = self.lobe_probability(wo.z, sampling);
+        let rescaled = |x: f32| Vec2::new(x.min(ONE_BELOW), u.y);
+        let (wi, h, lobe) = if u.x < w {
+            let h = self.sample_half_vector(rescaled(u.x / w));
             (reflect(wo, h).normalize(), Some(h), Lobe::Specular)
         } else {
-            (sample_cosine_hemisphere(u), None, Lobe::Diffuse)
+            (sample_cosine_hemisphere(rescaled((u.x - w) / (1.0 - w))), None, Lobe::Diffuse)
         };
         if wi.z <= 0.0 {
             return None;
@@ -258,6 +265,9 @@ impl AshikhminShirley {
         (pdf > 0.0).then_some(BrdfSample { wi, f, pdf, lobe })
     }
 }
+
+/// The largest f32 below 1: a rescaled number that rounds up to 1 is kept below it.
+const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// The half vector of a direction pair with k·h and 1 - k·h computed without cancellation.
 struct HalfVector {

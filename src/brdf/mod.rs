@@ -124,13 +124,14 @@ impl Material {
         }
     }
 
-    /// Draws `wi` for `wo`: `uc` picks the lobe, `u` places the direction. `None` when the
-    /// drawn direction carries no energy (below the horizon: the model's main loss).
+    /// Draws `wi` for `wo` with one 2D number, which also picks the strategy where the material
+    /// mixes two (`AshikhminShirley::sample`). `None` when the drawn direction carries no
+    /// energy (below the horizon: the model's main loss).
     // Inlined into the path loop (integrator.rs says why).
     #[inline(always)]
-    pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
+    pub fn sample(&self, wo: Vec3, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
         match self {
-            Material::AshikhminShirley(m) => m.sample(wo, uc, u, sampling),
+            Material::AshikhminShirley(m) => m.sample(wo, u, sampling),
             Material::Lambert(m) => m.sample(wo, u),
         }
     }

@@ -120,12 +120,12 @@ fn from_spherical(p: DVec2) -> Vec3 {
 const HEMISPHERE: Grid = Grid { lo: DVec2::new(0.0, 0.0), hi: DVec2::new(1.0, TAU), res: (48, 96) };
 
 /// The χ² p-value of directions drawn by `sample` against `pdf`, on the upper hemisphere.
-fn direction_p_value(seed: u64, sample: impl Fn(f32, Vec2) -> Option<Vec3>, pdf: impl Fn(Vec3) -> f32) -> f64 {
+fn direction_p_value(seed: u64, sample: impl Fn(Vec2) -> Option<Vec3>, pdf: impl Fn(Vec3) -> f32) -> f64 {
     let mut rng = rng(seed);
     let mut observed = vec![0u64; 48 * 96];
     for _ in 0..SAMPLES {
-        let (uc, u) = (rng.random::<f32>(), Vec2::new(rng.random(), rng.random()));
-        if let Some(cell) = sample(uc, u).and_then(|wi| HEMISPHERE.cell_of(spherical(wi))) {
+        let u = Vec2::new(rng.random(), rng.random());
+        if let Some(cell) = sample(u).and_then(|wi| HEMISPHERE.cell_of(spherical(wi))) {
             observed[cell] += 1;
         }
     }
@@ -135,7 +135,7 @@ fn direction_p_value(seed: u64, sample: impl Fn(f32, Vec2) -> Option<Vec3>, pdf:
 
 fn material_p_value(seed: u64, m: Material, theta_o: f64, sampling: Sampling) -> f64 {
     let wo = view(theta_o, 30.0);
-    direction_p_value(seed, |uc, u| m.sample(wo, uc, u, sampling).map(|s| s.wi), |wi| m.pdf(wo, wi, sampling))
+    direction_p_value(seed, |u| m.sample(wo, u, sampling).map(|s| s.wi), |wi| m.pdf(wo, wi, sampling))
 }
 
 /// Half vectors on the lobe-scaled plane, a window of ±4 in both coordinates.
@@ -260,7 +260,7 @@ fn broken_lobe_p_value(seed: u64, m: &AshikhminShirley, half: impl Fn(Vec2) -> V
     let wo = view(30.0, 30.0);
     direction_p_value(
         seed,
-        |_, u| Some(lobe::sampling::reflect(wo, half(u)).normalize()).filter(|wi| wi.z > 0.0),
+        |u| Some(lobe::sampling::reflect(wo, half(u)).normalize()).filter(|wi| wi.z > 0.0),
         |wi| m.lobe_pdf(wo, wi),
     )
 }

@@ -134,7 +134,7 @@ fn the_sampler_loses_exactly_the_horizon_loss() {
         let m = Material::AshikhminShirley(params(nu, nv));
         let wo = view(theta, phi);
         let lost = (0..N)
-            .filter(|_| m.sample(wo, rng.random(), Vec2::new(rng.random(), rng.random()), Sampling::Lobe).is_none())
+            .filter(|_| m.sample(wo, Vec2::new(rng.random(), rng.random()), Sampling::Lobe).is_none())
             .count();
         let loss = horizon_loss(nu, nv, theta, phi);
         let sigma = (loss * (1.0 - loss) / N as f64).sqrt();

@@ -78,7 +78,7 @@ fn lobes_narrower_than_f32_directions_sample_as_mirrors() {
             let wo = super::view(theta, 20.0);
             let mut sum = 0.0f64;
             for _ in 0..4096 {
-                let s = m.sample(wo, 0.5, Vec2::new(rng.random(), rng.random()), Sampling::Lobe).unwrap_or_else(|| panic!("E = {n}, θo = {theta}: sample dropped"));
+                let s = m.sample(wo, Vec2::new(rng.random(), rng.random()), Sampling::Lobe).unwrap_or_else(|| panic!("E = {n}, θo = {theta}: sample dropped"));
                 assert!(s.pdf > 0.0 && s.weight().is_finite(), "{s:?}");
                 sum += s.weight().x as f64;
             }

@@ -27,7 +27,7 @@ fn samples_agree_with_f_and_pdf() {
             let mut drawn = [0usize; 2];
             for _ in 0..100_000 {
                 let wo = super::uniform_hemisphere(&mut rng);
-                let Some(s) = m.sample(wo, rng.random(), Vec2::new(rng.random(), rng.random()), sampling) else {
+                let Some(s) = m.sample(wo, Vec2::new(rng.random(), rng.random()), sampling) else {
                     continue;
                 };
                 let e = m.eval(wo, s.wi, sampling);
@@ -96,7 +96,7 @@ fn mean_weight(m: &Material, wo: Vec3, sampling: Sampling, seed: u64) -> (DVec3,
     let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
     for _ in 0..N {
         let w = m
-            .sample(wo, rng.random(), Vec2::new(rng.random(), rng.random()), sampling)
+            .sample(wo, Vec2::new(rng.random(), rng.random()), sampling)
             .map_or(DVec3::ZERO, |s| s.weight().as_dvec3());
         sum += w;
         sum2 += w * w;
@@ -135,15 +135,13 @@ fn nothing_is_ever_non_finite() {
                                 }
                             }
                         }
-                        for uc in xis {
-                            for u0 in xis {
-                                for u1 in xis {
-                                    for sampling in STRATEGIES {
-                                        if let Some(s) = m.sample(wo, uc, Vec2::new(u0, u1), sampling) {
-                                            assert!(s.pdf.is_finite() && s.pdf > 0.0, "{s:?}");
-                                            assert!(s.weight().is_finite(), "{m:?} wo={wo}: {s:?}");
-                                            checked += 1;
-                                        }
+                        for u0 in xis {
+                            for u1 in xis {
+                                for sampling in STRATEGIES {
+                                    if let Some(s) = m.sample(wo, Vec2::new(u0, u1), sampling) {
+                                        assert!(s.pdf.is_finite() && s.pdf > 0.0, "{s:?}");
+                                        assert!(s.weight().is_finite(), "{m:?} wo={wo}: {s:?}");
+                                        checked += 1;
                                     }
                                 }
                             }
@@ -154,4 +152,35 @@ fn nothing_is_ever_non_finite() {
         }
     }
     assert!(checked > 10_000, "{checked}");
+}
+
+/// One 2D number both picks the mixture's strategy and places the direction, so a pixel's
+/// stratified points stay stratified within each strategy. 256 Sobol points estimate a
+/// polished dielectric's albedo (Rs 0.05, Rd 0.8, n = 1000, seen at 30°; the half-and-half
+/// mixture) with 0.086× the RMS error of 256 independent numbers (over 200 point sets, when
+/// written); picking with a number of its own gave 1.0×, each strategy's half a random subset
+/// of the points. Asserted < 0.3×: each RMS, over 200 sets, is good to ~5 % (1/√400).
+#[test]
+fn stratified_numbers_stay_stratified_through_the_mixture() {
+    use lobe::sampler::{Sampler, SamplerKind};
+    let m = ashikhmin_shirley(0.05, 0.8, 1000.0, 1000.0);
+    let wo = view(30.0, 20.0);
+    let exact = directional_albedo(&m, wo).value.x;
+    let rms = |kind: SamplerKind| {
+        let mut sum2 = 0.0;
+        for pixel in 0..200 {
+            let mut estimate = 0.0;
+            for k in 0..256 {
+                let mut sampler = Sampler::new(kind, 9, pixel, k);
+                if let Some(s) = m.sample(wo, sampler.get2(), Sampling::MisHalf) {
+                    estimate += s.weight().x as f64 / 256.0;
+                }
+            }
+            sum2 += (estimate - exact) * (estimate - exact);
+        }
+        (sum2 / 200.0).sqrt()
+    };
+    let (sobol, independent) = (rms(SamplerKind::Sobol), rms(SamplerKind::Independent));
+    eprintln!("albedo {exact:.4}: RMS error of 256 samples, Sobol {sobol:.2e}, independent {independent:.2e}");
+    assert!(sobol < 0.3 * independent, "Sobol {sobol:.3e} against independent {independent:.3e}");
 }
