@@ -233,7 +233,7 @@ impl Lights {
     /// Picks a light by power with `u.x` and a point on it with (u.x rescaled to the light's
     /// share of [0, 1), u.y), as seen from `p`. One 2D number for both (Mitsuba's sample
     /// reuse): a number of its own for the pick left each light a random subset of a pixel's
-    /// stratified points, no longer stratified on the light (docs/performance.md: it doubled the
+    /// stratified points, no longer stratified on the light (docs/accuracy.md: 1.7× the bench
     /// bunny's error at 64 spp).
     // Inlined into the path loop (integrator.rs says why).
     #[inline(always)]
