@@ -179,9 +179,15 @@ def report(results):
           + ", ".join(f"{e['scene']} {100 * e['lobe_bench']['scaling_efficiency']:.1f} %" for e in results["scenes"]))
 
 
-if __name__ == "__main__":
+def cli(main, report, results):
+    """`--report` reprints the tables of the last run, from `results` (a file in OUT); anything
+    else runs `main`."""
     if len(sys.argv) > 1 and sys.argv[1] == "--report":
-        with open(os.path.join(OUT, "results.json")) as f:
+        with open(os.path.join(OUT, results)) as f:
             report(json.load(f))
     else:
         main()
+
+
+if __name__ == "__main__":
+    cli(main, report, "results.json")

@@ -29,7 +29,7 @@ import sys
 
 import numpy as np
 
-from compare import LOBE, OUT, PY, ROOT, cpu, run_json
+from compare import LOBE, OUT, PY, ROOT, cli, cpu, run_json
 from same_brdf import METAL
 
 SCENES = os.path.join(ROOT, "scenes", "bench")
@@ -144,8 +144,4 @@ def report(results):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) > 1 and sys.argv[1] == "--report":
-        with open(os.path.join(OUT, "equal_error.json")) as f:
-            report(json.load(f))
-    else:
-        main()
+    cli(main, report, "equal_error.json")
