@@ -39,8 +39,9 @@ impl SamplerKind {
 
 /// Calls (dimensions) drawn from Sobol before the rest come from PCG: the film position, the
 /// first three interactions' light and BRDF samples (one 2D number each) and the fourth's
-/// light sample, where stratification pays; past them its cost (hashes, scrambles) bought no measurable error
-/// (docs/performance.md; all 64 from Sobol left the bench bunny's error where it was).
+/// light sample, where stratification pays; past them its cost (hashes, scrambles) bought no
+/// measurable error (docs/performance.md; all 64 from Sobol left the bench bunny's error where
+/// it was).
 const SOBOL_DIMENSIONS: u64 = 8;
 
 pub struct Sampler {

@@ -3,6 +3,9 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4};
 
+/// The largest f32 below 1: a number rescaled into [0, 1) that rounds up to 1 is kept at it.
+pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
+
 /// Shirley–Chiu concentric map from [0,1)² to the unit disk: area-preserving and
 /// continuous, so stratified inputs stay stratified.
 pub fn sample_concentric_disk(u: Vec2) -> Vec2 {

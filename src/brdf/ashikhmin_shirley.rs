@@ -9,7 +9,7 @@
 //! | `nv` | Phong-like exponent along `v` (the frame's y) | [0, 1e30] |
 
 use super::{BrdfEval, BrdfSample, Lobe, ParamError, Sampling, check_exponent, check_reflectance};
-use crate::sampling::{cosine_hemisphere_pdf, reflect, sample_cosine_hemisphere};
+use crate::sampling::{ONE_MINUS_EPSILON, cosine_hemisphere_pdf, reflect, sample_cosine_hemisphere};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -243,7 +243,7 @@ impl AshikhminShirley {
             return None;
         }
         let w = self.lobe_probability(wo.z, sampling);
-        let rescaled = |x: f32| Vec2::new(x.min(ONE_BELOW), u.y);
+        let rescaled = |x: f32| Vec2::new(x.min(ONE_MINUS_EPSILON), u.y);
         let (wi, h, lobe) = if u.x < w {
             let h = self.sample_half_vector(rescaled(u.x / w));
             (reflect(wo, h).normalize(), Some(h), Lobe::Specular)
@@ -265,9 +265,6 @@ impl AshikhminShirley {
         (pdf > 0.0).then_some(BrdfSample { wi, f, pdf, lobe })
     }
 }
-
-/// The largest f32 below 1: a rescaled number that rounds up to 1 is kept below it.
-const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// The half vector of a direction pair with k·h and 1 - k·h computed without cancellation.
 struct HalfVector {
