@@ -37,6 +37,20 @@ def run_json(cmd, env=None):
     return json.loads(text if text.startswith("{\n") else text.splitlines()[-1])
 
 
+def defines(items):
+    """`-D key=value` arguments, for lobe and for the peers' scripts alike."""
+    return sum((["-D", d] for d in items), [])
+
+
+def lobe_render(scene, exr, seed, args):
+    """Renders `scene` with lobe into `exr` (its stats beside it, .json for .exr) with the extra
+    command-line `args`; returns the render time, `render_seconds` of `--stats`."""
+    stats = exr.removesuffix(".exr") + ".json"
+    subprocess.run([LOBE, "render", scene, "-o", exr, "--stats", stats, "--seed", str(seed)] + args, check=True, capture_output=True)
+    with open(stats) as f:
+        return json.load(f)["render_seconds"]
+
+
 def image_mean(path):
     import numpy as np
     import mitsuba as mi
@@ -81,10 +95,10 @@ def main():
         emb = run_json([PY, "embree_rays.py", OUT, name])
         entry = {"scene": name, "lobe_bench": sc, "embree": emb, "variants": []}
         for v in [] if args.rays_only else sc["variants"]:
-            defs = sum((["-D", d] for d in v["overrides"]), [])
+            defs = defines(v["overrides"])
             tag = f"{name}-{v['name']}"
             print(f"{tag}: lobe", file=sys.stderr)
-            lobe_exr, stats = os.path.join(OUT, f"{tag}-lobe.exr"), os.path.join(OUT, f"{tag}-lobe.json")
+            lobe_exr = os.path.join(OUT, f"{tag}-lobe.exr")
             # lobe's default sampler (Owen-scrambled Sobol) costs more per sample than the
             # peers' independent one and buys less noise per sample; the independent runs
             # time the same work as the peers do. Interleaved, so that drift falls on both; the
@@ -92,10 +106,7 @@ def main():
             times, independent = [], []
             for k in range(args.runs):
                 for sampler, out in [("independent", independent), ("sobol", times)]:
-                    subprocess.run([LOBE, "render", file, "-o", lobe_exr, "--stats", stats, "--seed", str(k),
-                                    "-D", f"render.sampler={sampler}"] + defs, check=True, capture_output=True)
-                    with open(stats) as f:
-                        out.append(json.load(f)["render_seconds"])
+                    out.append(lobe_render(file, lobe_exr, k, defines([f"render.sampler={sampler}"]) + defs))
             row = {"variant": v["name"], "lobe_seconds": statistics.median(times), "lobe_runs": times,
                    "lobe_independent_seconds": statistics.median(independent), "lobe_independent_runs": independent}
             base = image_mean(lobe_exr)

@@ -24,12 +24,11 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 
 import numpy as np
 
-from compare import LOBE, OUT, PY, ROOT, cli, cpu, run_json
+from compare import OUT, PY, ROOT, cli, cpu, defines, lobe_render, run_json
 from same_brdf import METAL
 
 SCENES = os.path.join(ROOT, "scenes", "bench")
@@ -51,10 +50,6 @@ def rel_mse(x, ref):
     return float(np.mean((x - ref) ** 2 / (ref ** 2 + 1e-2)))
 
 
-def defines(items):
-    return sum((["-D", d] for d in items), [])
-
-
 def reference(file, tag, size, spp, overrides):
     """Mitsuba llvm's independent sampler at `spp`, as two halves: the reference and its own relMSE."""
     exr = os.path.join(OUT, f"{tag}-reference.exr")
@@ -66,15 +61,9 @@ def reference(file, tag, size, spp, overrides):
 
 
 def lobe_runs(file, tag, size, runs, sampler, overrides):
-    exr, stats = os.path.join(OUT, f"{tag}-lobe-{sampler}.exr"), os.path.join(OUT, f"{tag}-lobe-{sampler}.json")
-    d = overrides + [f"film.width={size}", f"film.height={size}", f"render.sampler={sampler}"]
-    out = []
-    for k in range(runs):
-        subprocess.run([LOBE, "render", file, "-o", exr, "--stats", stats, "--seed", str(k + 1)] + defines(d),
-                       check=True, capture_output=True)
-        with open(stats) as f:
-            out.append((json.load(f)["render_seconds"], rgb(exr)))
-    return out
+    exr = os.path.join(OUT, f"{tag}-lobe-{sampler}.exr")
+    d = defines(overrides + [f"film.width={size}", f"film.height={size}", f"render.sampler={sampler}"])
+    return [(lobe_render(file, exr, k + 1, d), rgb(exr)) for k in range(runs)]
 
 
 def mitsuba_runs(file, tag, size, runs, sampler, overrides):

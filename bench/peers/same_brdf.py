@@ -37,10 +37,8 @@ import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
-OUT = os.path.join(ROOT, "target", "peers")
-LOBE = os.path.join(ROOT, "target", "release", "lobe")
+from compare import HERE, OUT, ROOT, defines, lobe_render
+
 SCENES = os.path.join(ROOT, "scenes")
 BLOCK = 16
 Z_IMAGE_MAX = 4.0
@@ -141,17 +139,14 @@ def main():
             continue
         scene = os.path.join(SCENES, file)
         defs = both + [f"render.spp={args.spp}"]
-        lobe_exr, stats = os.path.join(OUT, f"same-{name}-lobe.exr"), os.path.join(OUT, f"same-{name}-lobe.json")
+        lobe_exr = os.path.join(OUT, f"same-{name}-lobe.exr")
         print(f"{name}: lobe", file=sys.stderr)
-        subprocess.run([LOBE, "render", scene, "-o", lobe_exr, "--layers", "variance", "--stats", stats, "--seed", str(args.seed),
-                        "-D", 'render.sampler="independent"'] + sum((["-D", d] for d in defs + lobe_only), []),
-                       check=True, capture_output=True)
-        with open(stats) as f:
-            lobe_seconds = json.load(f)["render_seconds"]
+        lobe_seconds = lobe_render(scene, lobe_exr, args.seed,
+                                   ["--layers", "variance"] + defines(['render.sampler="independent"'] + defs + lobe_only))
         print(f"{name}: mitsuba", file=sys.stderr)
         m_exr = os.path.join(OUT, f"same-{name}-mitsuba.exr")
         p = subprocess.run([sys.executable, "mitsuba_render.py", "llvm_ad_rgb", scene, m_exr, "2", "--keep-runs", "--seed", str(3 * args.seed)]
-                           + sum((["-D", d] for d in defs), []), capture_output=True, text=True, cwd=HERE)
+                           + defines(defs), capture_output=True, text=True, cwd=HERE)
         if p.returncode != 0:
             raise RuntimeError(f"mitsuba_render.py failed on {name}:\n{p.stderr[-2000:]}")
         mitsuba = json.loads(p.stdout.strip().splitlines()[-1])
