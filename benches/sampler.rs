@@ -16,7 +16,7 @@ fn main() {
         for _ in 0..5 {
             let start = Instant::now();
             for k in 0..SAMPLES {
-                let mut s = Sampler::new(kind, 1, k / 64, k % 64);
+                let mut s = Sampler::new(kind, 1, k / 64, k % 64, 64);
                 for _ in 0..4 {
                     black_box(s.get1());
                     black_box(s.get2());

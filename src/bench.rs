@@ -141,7 +141,7 @@ pub fn primary_rays(scene: &Scene, spp: u32) -> Vec<Ray> {
         for y in y0..y0 + h {
             for x in x0..x0 + w {
                 for k in 0..spp {
-                    let mut sampler = Sampler::new(SamplerKind::Independent, 1, (y * s.width + x) as u64, k as u64);
+                    let mut sampler = Sampler::new(SamplerKind::Independent, 1, (y * s.width + x) as u64, k as u64, spp);
                     let d = scene.camera.direction(Vec2::new(x as f32, y as f32) + sampler.get2(), s.width, s.height);
                     rays.push(Ray { o: scene.camera.position, d, tmax: f32::INFINITY });
                 }
@@ -166,7 +166,7 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
     let mut bounce = Vec::with_capacity(hits.len());
     let mut shadow = Vec::with_capacity(hits.len());
     for (i, hit, d) in hits {
-        let mut sampler = Sampler::new(SamplerKind::Independent, 2, i as u64, 0);
+        let mut sampler = Sampler::new(SamplerKind::Independent, 2, i as u64, 0, 1);
         let n = if hit.ng.dot(d) < 0.0 { hit.ng } else { -hit.ng };
         let wi = Frame::from_normal(n).to_world(sample_cosine_hemisphere(sampler.get2()));
         bounce.push(Ray { o: hit.spawn_origin(wi), d: wi, tmax: f32::INFINITY });

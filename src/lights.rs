@@ -276,7 +276,7 @@ mod tests {
         let lights = Lights::new(area, None, 10.0);
         let mut on = [Vec::new(), Vec::new()];
         for k in 0..64 {
-            let mut sampler = crate::sampler::Sampler::new(crate::sampler::SamplerKind::Sobol, 5, 77, k);
+            let mut sampler = crate::sampler::Sampler::new(crate::sampler::SamplerKind::Sobol, 5, 77, k, 64);
             let point = lights.sample(Vec3::ZERO, sampler.get2()).unwrap().point.unwrap();
             let light = usize::from(point.x >= 3.0);
             on[light].push(Vec2::new(point.x - 3.0 * light as f32, point.z));

@@ -91,7 +91,7 @@ enum Command {
         /// Strategies, comma-separated: mis, mis-half, mis-fresnel, mis-albedo, lobe, cosine.
         #[arg(long, value_delimiter = ',', default_value = "cosine,lobe,mis")]
         strategies: Vec<String>,
-        /// Samplers to compare, comma-separated: sobol, independent (default: the scene's).
+        /// Samplers to compare, comma-separated: multijitter, sobol, independent (default: the scene's).
         #[arg(long, value_delimiter = ',')]
         samplers: Vec<String>,
         /// Sample counts, comma-separated.

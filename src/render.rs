@@ -62,7 +62,7 @@ fn render_tile(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
             let j = (y * w + x) as usize;
             let pixel = py as u64 * s.width as u64 + px as u64;
             for k in samples.clone() {
-                let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64);
+                let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64, s.spp);
                 let film = Vec2::new(px as f32, py as f32) + sampler.get2();
                 let d = scene.camera.direction(film, s.width, s.height);
                 let p = trace(scene, scene.camera.position, d, &mut sampler);

@@ -1,6 +1,7 @@
-//! The random numbers of one sample of one pixel: independent (PCG) or Owen-scrambled Sobol.
+//! The random numbers of one sample of one pixel: independent (PCG), Owen-scrambled Sobol, or
+//! correlated multi-jittered.
 //!
-//! Both are seeded from (seed, pixel, sample index) alone, so an image does not depend on
+//! All are seeded from (seed, pixel, sample index) alone, so an image does not depend on
 //! threads or tile order. Each `get1`/`get2` call is the next dimension of the sample.
 //!
 //! The Sobol sampler is Burley's "shuffled, scrambled Sobol" (Practical Hash-based Owen
@@ -8,8 +9,16 @@
 //! dimensions, with the sample index shuffled and both coordinates Owen-scrambled by hashes of
 //! (seed, pixel, dimension). Each point is uniform on its own (so estimates stay unbiased),
 //! the points of a pixel are stratified in every pair, and pairs are decorrelated from one
-//! another by the independent shuffles.
+//! another by the independent shuffles. Its first 2^m samples are a net whatever the total.
+//!
+//! The multijitter sampler is Kensler's correlated multi-jittered sampling (Pixar Technical
+//! Memo 13-01, 2013; Mitsuba 3's `multijitter`), padded in 2D the same way: a pixel's `count`
+//! samples take distinct cells of an m × n grid (m a power of two near √count, m·n ≥ count:
+//! one sample a cell when they are equal, as for every power-of-two count), jittered within
+//! their cell and, across the grid, one to each of the m·n columns and rows of the fine grid. It needs the sample count in advance; at the bench scenes' 64 it
+//! leaves 7–19 % less error than Sobol (docs/performance.md).
 
+use crate::sampling::ONE_MINUS_EPSILON;
 use glam::Vec2;
 use rand::Rng;
 use rand_pcg::Pcg32;
@@ -19,10 +28,12 @@ use rand_pcg::Pcg32;
 pub enum SamplerKind {
     Independent,
     Sobol,
+    Multijitter,
 }
 
 impl SamplerKind {
-    pub const ALL: [(&'static str, SamplerKind); 2] = [("sobol", SamplerKind::Sobol), ("independent", SamplerKind::Independent)];
+    pub const ALL: [(&'static str, SamplerKind); 3] =
+        [("multijitter", SamplerKind::Multijitter), ("sobol", SamplerKind::Sobol), ("independent", SamplerKind::Independent)];
 
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.iter().find(|(n, _)| *n == name).map(|&(_, k)| k)
@@ -37,49 +48,88 @@ impl SamplerKind {
     }
 }
 
-/// Calls (dimensions) drawn from Sobol before the rest come from PCG: the film position, the
+/// Calls (dimensions) drawn stratified before the rest come from PCG: the film position, the
 /// first three interactions' light and BRDF samples (one 2D number each) and the fourth's
 /// light sample, where stratification pays; past them its cost (hashes, scrambles) bought no
-/// measurable error (docs/performance.md; all 64 from Sobol left the bench bunny's error where
-/// it was).
-const SOBOL_DIMENSIONS: u64 = 8;
+/// measurable error (docs/performance.md; all 64 from Sobol, or from multijitter, left the
+/// bench bunny's error where it was).
+const STRATIFIED_DIMENSIONS: u64 = 8;
+
+/// The multijitter sampler's pattern has at most this many cells (4096²); a pixel's samples
+/// past it start on the pattern again, in new cells' jitter. f32 coordinates could not tell
+/// finer cells apart.
+const MULTIJITTER_CELLS: u32 = 1 << 24;
 
 pub struct Sampler {
     kind: SamplerKind,
     rng: Pcg32,
-    /// Hash of (seed, pixel), and the sample index bit-reversed, for the Sobol sampler.
+    /// Hash of (seed, pixel), for the stratified samplers' per-dimension seeds.
     pixel_hash: u64,
+    /// The sample index, and bit-reversed for the Sobol sampler.
+    sample: u32,
     index_reversed: u32,
+    /// The multijitter pattern: its strata in 1D (the sample count); in 2D its m = 2^log2_m
+    /// columns and n rows (m·n ≥ count) and 1/(m·n); this sample's place in each (the index
+    /// modulo their size).
+    count: u32,
+    log2_m: u32,
+    n: u32,
+    inv_cells: f32,
+    in_count: u32,
+    in_grid: u32,
     dimension: u64,
 }
 
 impl Sampler {
+    /// Sample `sample` of `count` in pixel `pixel`; `count` sizes the multijitter pattern and
+    /// is not used by the other samplers.
+    ///
     /// The whole triple is hashed into PCG's state. (Using the sample index as PCG's stream
     /// instead is a trap: streams started from one state differ by a small increment, so their
     /// first outputs are nearly equal — every sample of a pixel then landed on almost the same
     /// film position, which the furnace test caught at the sphere's silhouette.)
-    pub fn new(kind: SamplerKind, seed: u64, pixel: u64, sample: u64) -> Self {
+    pub fn new(kind: SamplerKind, seed: u64, pixel: u64, sample: u64, count: u32) -> Self {
         let state = splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample)));
         let rng = Pcg32::new(state, 0xa02b_dbf7_bb3c_0a7);
         let pixel_hash = splitmix64(seed ^ splitmix64(pixel));
-        Sampler { kind, rng, pixel_hash, index_reversed: (sample as u32).reverse_bits(), dimension: 0 }
+        let count = count.clamp(1, MULTIJITTER_CELLS);
+        // Kensler's grid for a square pixel has ⌊√count⌋ columns; a power of two instead makes
+        // a cell's column and row a mask and a shift, and the grid exact for every power-of-two
+        // count (8 × 8 at 64, 4 × 8 at 32).
+        let log2_m = count.ilog2() / 2;
+        let n = count.div_ceil(1 << log2_m);
+        let cells = n << log2_m;
+        let sample = sample as u32;
+        // A render's sample indices are below its count; others wrap onto the pattern.
+        let in_count = if sample < count { sample } else { sample % count };
+        let in_grid = if sample < cells { sample } else { sample % cells };
+        let inv_cells = 1.0 / cells as f32;
+        Sampler { kind, rng, pixel_hash, sample, index_reversed: sample.reverse_bits(), count, log2_m, n, inv_cells, in_count, in_grid, dimension: 0 }
     }
 
     #[inline]
     pub fn get1(&mut self) -> f32 {
-        if self.kind == SamplerKind::Independent || self.dimension >= SOBOL_DIMENSIONS {
+        if self.kind == SamplerKind::Independent || self.dimension >= STRATIFIED_DIMENSIONS {
             return self.rng.random();
         }
         let [shuffle, sx, _] = self.next_seeds();
+        if self.kind == SamplerKind::Multijitter {
+            // One sample in each of `count` strata.
+            let stratum = kensler_permute(self.in_count, self.count, shuffle);
+            return ((stratum as f32 + jitter(self.sample, sx)) / self.count as f32).min(ONE_MINUS_EPSILON);
+        }
         to_unit(laine_karras(self.shuffled_index(shuffle), sx).reverse_bits())
     }
 
     #[inline]
     pub fn get2(&mut self) -> Vec2 {
-        if self.kind == SamplerKind::Independent || self.dimension >= SOBOL_DIMENSIONS {
+        if self.kind == SamplerKind::Independent || self.dimension >= STRATIFIED_DIMENSIONS {
             return Vec2::new(self.rng.random(), self.rng.random());
         }
         let [shuffle, sx, sy] = self.next_seeds();
+        if self.kind == SamplerKind::Multijitter {
+            return self.multijitter(shuffle, sx, sy);
+        }
         let i = self.shuffled_index(shuffle);
         // Owen scrambling is reverse ∘ Laine–Karras ∘ reverse; the first dimension is the
         // reversed index, so its inner reversal cancels, and the second's tables are stored
@@ -87,6 +137,23 @@ impl Sampler {
         let x = laine_karras(i, sx).reverse_bits();
         let y = laine_karras(sobol_second_dimension_reversed(i), sy).reverse_bits();
         Vec2::new(to_unit(x), to_unit(y))
+    }
+
+    /// Kensler's `cmj`: the sample's cell (col, row) of the m × n grid, a permutation of the
+    /// pixel's samples over the cells; within it, the fine column is the same permutation of
+    /// rows for every cell of a column, and the fine row likewise of columns, so that the
+    /// pixel's points fall one to each fine column and fine row ("correlated"); then jitter.
+    #[inline]
+    fn multijitter(&self, shuffle: u32, sx: u32, sy: u32) -> Vec2 {
+        let (m, n) = (1 << self.log2_m, self.n);
+        let cell = kensler_permute(self.in_grid, n << self.log2_m, shuffle);
+        let (col, row) = (cell & (m - 1), cell >> self.log2_m);
+        let fine_x = kensler_permute(row, n, sx.wrapping_mul(0xa511_e9b3));
+        let fine_y = kensler_permute(col, m, sx.wrapping_mul(0x63d8_3595));
+        // (col + (fine_x + jitter) / n) / m, and likewise y, over the m·n fine columns and rows.
+        let x = ((col * n + fine_x) as f32 + jitter(self.sample, sy)) * self.inv_cells;
+        let y = ((row * m + fine_y) as f32 + jitter(self.sample, sy ^ 0x711a_d6a5)) * self.inv_cells;
+        Vec2::new(x.min(ONE_MINUS_EPSILON), y.min(ONE_MINUS_EPSILON))
     }
 
     /// The sample index, Owen-scrambled as a fraction: a permutation within every aligned
@@ -103,6 +170,55 @@ impl Sampler {
         self.dimension += 1;
         [h as u32, (h >> 32) as u32, (h.wrapping_mul(0xd6e8_feb8_6659_fd93) >> 32) as u32]
     }
+}
+
+/// Kensler's hashed permutation of 0..len (len ≥ 1), keyed by `seed`: a bijection on the next
+/// power of two, repeated (cycle walking) until the value falls below len, then rotated.
+#[inline]
+fn kensler_permute(mut i: u32, len: u32, seed: u32) -> u32 {
+    let w = u32::MAX.checked_shr((len - 1).leading_zeros()).unwrap_or(0);
+    loop {
+        i ^= seed;
+        i = i.wrapping_mul(0xe170_893d);
+        i ^= seed >> 16;
+        i ^= (i & w) >> 4;
+        i ^= seed >> 8;
+        i = i.wrapping_mul(0x0929_eb3f);
+        i ^= seed >> 23;
+        i ^= (i & w) >> 1;
+        i = i.wrapping_mul(1 | seed >> 27);
+        i = i.wrapping_mul(0x6935_fa69);
+        i ^= (i & w) >> 11;
+        i = i.wrapping_mul(0x74dc_b303);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0x9e50_1cc3);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0xc860_a3df);
+        i &= w;
+        i ^= i >> 5;
+        if i < len {
+            // Rotated by a number in 0..len drawn from the seed by a multiply and shift
+            // (Lemire's reduction) where Kensler takes (i + seed) mod len: no division.
+            let r = ((seed as u64 * len as u64) >> 32) as u32;
+            return if i + r >= len { i + r - len } else { i + r };
+        }
+    }
+}
+
+/// Kensler's `randfloat`: a hash of (i, seed) as a number in [0, 1).
+#[inline]
+fn jitter(mut i: u32, seed: u32) -> f32 {
+    i ^= seed;
+    i ^= i >> 17;
+    i ^= i >> 10;
+    i = i.wrapping_mul(0xb365_34e5);
+    i ^= i >> 12;
+    i ^= i >> 21;
+    i = i.wrapping_mul(0x93fc_4795);
+    i ^= 0xdf6e_307f;
+    i ^= i >> 17;
+    i = i.wrapping_mul(1 | seed >> 18);
+    to_unit(i)
 }
 
 pub(crate) fn splitmix64(mut x: u64) -> u64 {
@@ -177,10 +293,10 @@ fn to_unit(v: u32) -> f32 {
 mod tests {
     use super::*;
 
-    fn pixel_points(pixel: u64, n: u32, skip_dimensions: u32) -> Vec<Vec2> {
+    fn pixel_points(kind: SamplerKind, pixel: u64, n: u32, skip_dimensions: u32) -> Vec<Vec2> {
         (0..n)
             .map(|k| {
-                let mut s = Sampler::new(SamplerKind::Sobol, 7, pixel, k as u64);
+                let mut s = Sampler::new(kind, 7, pixel, k as u64, n);
                 for _ in 0..skip_dimensions {
                     s.get2();
                 }
@@ -196,7 +312,7 @@ mod tests {
     fn sobol_points_of_a_pixel_form_a_0_m_2_net_in_every_dimension_pair() {
         for (pixel, dims) in [(3, 0), (11, 1), (12345, 5)] {
             for m in [4u32, 6, 8] {
-                let points = pixel_points(pixel, 1 << m, dims);
+                let points = pixel_points(SamplerKind::Sobol, pixel, 1 << m, dims);
                 for a in 0..=m {
                     let (nx, ny) = (1u32 << a, 1u32 << (m - a));
                     let mut cells = vec![0u32; (nx * ny) as usize];
@@ -210,9 +326,62 @@ mod tests {
         }
     }
 
-    /// Over many pixels each coordinate is uniform (what unbiasedness needs): the mean of
-    /// u, u² and of u·v across pairs match 1/2, 1/3 and 1/4 within 5 standard errors.
-    /// The tables against the matrix applied bit by bit.
+    /// `count` multijitter points of one pixel fall in distinct cells of its m × n grid (in all
+    /// of them when m·n = count), and in distinct columns and rows of the fine (m·n)² grid, in
+    /// every dimension pair: for power-of-two counts, square and not, and counts that leave
+    /// cells empty (50 of 4 × 13; 7 of 2 × 4; 1).
+    #[test]
+    fn multijitter_points_of_a_pixel_take_distinct_cells_columns_and_rows() {
+        for (count, m, n) in [(64u32, 8u32, 8u32), (32, 4, 8), (256, 16, 16), (48, 4, 12), (50, 4, 13), (7, 2, 4), (1, 1, 1)] {
+            for (pixel, dims) in [(3, 0), (11, 1), (12345, 5)] {
+                let points = pixel_points(SamplerKind::Multijitter, pixel, count, dims);
+                let cells = m * n;
+                let index = |u: f32, k: u32| (u * k as f32) as u32;
+                let distinct = |mut v: Vec<u32>| {
+                    v.sort_unstable();
+                    v.windows(2).all(|w| w[0] != w[1])
+                };
+                let cell: Vec<u32> = points.iter().map(|p| index(p.y, n) * m + index(p.x, m)).collect();
+                assert!(cell.iter().all(|&c| c < cells) && distinct(cell), "count {count}, pixel {pixel}, dims {dims}: cells");
+                assert!(distinct(points.iter().map(|p| index(p.x, cells)).collect()), "count {count}, dims {dims}: columns");
+                assert!(distinct(points.iter().map(|p| index(p.y, cells)).collect()), "count {count}, dims {dims}: rows");
+                assert!(points.iter().all(|p| (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y)));
+            }
+        }
+    }
+
+    /// In 1D, `count` multijitter numbers of a pixel take one each of `count` strata.
+    #[test]
+    fn multijitter_numbers_of_a_pixel_are_stratified_in_1d() {
+        for count in [1u32, 7, 64, 100] {
+            let mut strata: Vec<u32> = (0..count)
+                .map(|k| {
+                    let mut s = Sampler::new(SamplerKind::Multijitter, 3, 99, k as u64, count);
+                    s.get2();
+                    (s.get1() * count as f32) as u32
+                })
+                .collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..count).collect::<Vec<_>>(), "count {count}");
+        }
+    }
+
+    /// Kensler's permutation is a bijection of 0..len for every len, whatever the seed.
+    #[test]
+    fn kensler_permute_is_a_permutation() {
+        for len in 1..=300u32 {
+            for seed in [0u32, 1, 0x9e37_79b9, u32::MAX] {
+                let mut seen = vec![false; len as usize];
+                for i in 0..len {
+                    let j = kensler_permute(i, len, seed) as usize;
+                    assert!(j < len as usize && !seen[j], "len {len}, seed {seed:#x}, i {i}");
+                    seen[j] = true;
+                }
+            }
+        }
+    }
+
+    /// The second dimension's tables against the matrix applied bit by bit.
     #[test]
     fn second_dimension_tables_match_the_generator_matrix() {
         let mut state = 1u64;
@@ -233,21 +402,27 @@ mod tests {
         assert_eq!([1, 2, 3].map(|i| sobol_second_dimension_reversed(i).reverse_bits()), [1 << 31, 3 << 30, 1 << 30]);
     }
 
+    /// Over many pixels each coordinate is uniform (what unbiasedness needs): the mean of
+    /// u, u² and of u·v across pairs match 1/2, 1/3 and 1/4 within 5 standard errors. For
+    /// both stratified samplers, and for a multijitter count (13) whose grid (2 × 7) has a cell
+    /// no sample takes: which one must vary from pixel to pixel.
     #[test]
-    fn sobol_numbers_are_uniform_and_pairs_are_uncorrelated_across_pixels() {
-        let n = 200_000u64;
-        let (mut m1, mut m2, mut cross) = (0.0f64, 0.0f64, 0.0f64);
-        for pixel in 0..n {
-            let mut s = Sampler::new(SamplerKind::Sobol, 1, pixel, pixel % 16);
-            let (a, b) = (s.get2(), s.get1());
-            m1 += a.x as f64 + a.y as f64 + b as f64;
-            m2 += (a.x * a.x) as f64 + (a.y * a.y) as f64 + (b * b) as f64;
-            cross += (a.x * b) as f64;
+    fn stratified_numbers_are_uniform_and_pairs_are_uncorrelated_across_pixels() {
+        for (kind, samples) in [(SamplerKind::Sobol, 16), (SamplerKind::Multijitter, 16), (SamplerKind::Multijitter, 13)] {
+            let n = 200_000u64;
+            let (mut m1, mut m2, mut cross) = (0.0f64, 0.0f64, 0.0f64);
+            for pixel in 0..n {
+                let mut s = Sampler::new(kind, 1, pixel, pixel % samples as u64, samples);
+                let (a, b) = (s.get2(), s.get1());
+                m1 += a.x as f64 + a.y as f64 + b as f64;
+                m2 += (a.x * a.x) as f64 + (a.y * a.y) as f64 + (b * b) as f64;
+                cross += (a.x * b) as f64;
+            }
+            let count = 3.0 * n as f64;
+            // Standard errors: u has variance 1/12, u² has 4/45, u·v has 7/144.
+            assert!((m1 / count - 0.5).abs() < 5.0 * (1.0f64 / 12.0 / count).sqrt(), "{kind:?} {samples}: mean");
+            assert!((m2 / count - 1.0 / 3.0).abs() < 5.0 * (4.0f64 / 45.0 / count).sqrt(), "{kind:?} {samples}: second moment");
+            assert!((cross / n as f64 - 0.25).abs() < 5.0 * (7.0f64 / 144.0 / n as f64).sqrt(), "{kind:?} {samples}: correlation");
         }
-        let count = 3.0 * n as f64;
-        // Standard errors: u has variance 1/12, u² has 4/45, u·v has 7/144.
-        assert!((m1 / count - 0.5).abs() < 5.0 * (1.0f64 / 12.0 / count).sqrt());
-        assert!((m2 / count - 1.0 / 3.0).abs() < 5.0 * (4.0f64 / 45.0 / count).sqrt());
-        assert!((cross / n as f64 - 0.25).abs() < 5.0 * (7.0f64 / 144.0 / n as f64).sqrt());
     }
 }

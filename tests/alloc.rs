@@ -35,7 +35,7 @@ fn allocations_while_tracing(scene: &Scene, kind: SamplerKind) -> u64 {
     let before = ALLOCATIONS.with(Cell::get);
     let mut rays = 0;
     for pixel in 0..4096u64 {
-        let mut sampler = Sampler::new(kind, 1, pixel * 61 % (s.width * s.height) as u64, pixel % 8);
+        let mut sampler = Sampler::new(kind, 1, pixel * 61 % (s.width * s.height) as u64, pixel % 8, 8);
         let film = Vec2::new((pixel * 61 % s.width as u64) as f32, (pixel * 61 / s.width as u64 % s.height as u64) as f32) + sampler.get2();
         rays += trace(scene, scene.camera.position, scene.camera.direction(film, s.width, s.height), &mut sampler).rays;
     }
@@ -50,7 +50,7 @@ fn tracing_paths_allocates_nothing() {
     let bunny = Scene::load(&root.join("scenes/bench/bunny.toml"), &glossy).unwrap();
     let default = Scene::load(&root.join("scenes/default.toml"), &[]).unwrap();
     for (name, scene) in [("bench bunny, glossy", &bunny), ("default", &default)] {
-        for kind in [SamplerKind::Sobol, SamplerKind::Independent] {
+        for kind in [SamplerKind::Multijitter, SamplerKind::Sobol, SamplerKind::Independent] {
             assert_eq!(allocations_while_tracing(scene, kind), 0, "{name}, {kind:?}");
         }
     }

@@ -99,13 +99,13 @@ def main():
             tag = f"{name}-{v['name']}"
             print(f"{tag}: lobe", file=sys.stderr)
             lobe_exr = os.path.join(OUT, f"{tag}-lobe.exr")
-            # lobe's default sampler (Owen-scrambled Sobol) costs more per sample than the
+            # lobe's default sampler (correlated multi-jittered) costs more per sample than the
             # peers' independent one and buys less noise per sample; the independent runs
             # time the same work as the peers do. Interleaved, so that drift falls on both; the
             # default's run last, so that the image the peers' means are set against is its.
             times, independent = [], []
             for k in range(args.runs):
-                for sampler, out in [("independent", independent), ("sobol", times)]:
+                for sampler, out in [("independent", independent), ("multijitter", times)]:
                     out.append(lobe_render(file, lobe_exr, k, defines([f"render.sampler={sampler}"]) + defs))
             row = {"variant": v["name"], "lobe_seconds": statistics.median(times), "lobe_runs": times,
                    "lobe_independent_seconds": statistics.median(independent), "lobe_independent_runs": independent}

@@ -6,8 +6,8 @@ error on the bench scenes, each renderer with each of its samplers.
 compare.py times the renderers at equal samples per pixel; a user waits for a noise level
 instead, and samplers differ in the noise they leave per sample. Here each scene variant (the
 bench scenes, Lambert and glossy, at SIZE × SIZE, the scenes' own 64 spp and path length) is
-rendered RUNS times by lobe with each of its samplers (Owen-scrambled Sobol, the default, and
-independent) and by Mitsuba llvm with each of `MITSUBA_SAMPLERS` (glossy: lobe's BRDF as
+rendered RUNS times by lobe with each of its samplers (correlated multi-jittered, the default;
+Owen-scrambled Sobol; independent) and by Mitsuba llvm with each of `MITSUBA_SAMPLERS` (glossy: lobe's BRDF as
 ashikhmin_shirley.py), and each image's relative MSE is measured against a reference that
 neither test image shares noise with: Mitsuba llvm with its independent sampler at
 REFERENCE_SPP, as two halves A and B of different seeds. Test images and the reference are
@@ -35,7 +35,7 @@ SCENES = os.path.join(ROOT, "scenes", "bench")
 # Mitsuba 3's samplers with a power-of-two or square sample count of 64; `orthogonal` needs a
 # prime-power side (64 = 8² is not), and `stratified` is multijitter without its jitter.
 MITSUBA_SAMPLERS = ["independent", "multijitter", "ldsampler"]
-LOBE_SAMPLERS = ["sobol", "independent"]
+LOBE_SAMPLERS = ["multijitter", "sobol", "independent"]
 # As `lobe bench` has them (src/bench.rs: SCENES, GLOSSY).
 VARIANTS = [("lambert", []), ("glossy", METAL)]
 SCENE_FILES = [("cornell", "cornell.toml"), ("spheres", "spheres.toml"), ("bunny", "bunny.toml"), ("big", "big.toml")]
@@ -125,11 +125,11 @@ def report(results):
             cells.append(f"{p['seconds']:>22.3f} {p['rel_mse']:>9.2e} {p['efficiency']:>7.0f}")
         best = lambda who: max((p for l, p in r["renderers"].items() if l.startswith(who)), key=lambda p: p["efficiency"])
         lobe, mitsuba = best("lobe"), best("mitsuba")
-        same_spp = r["renderers"]["mitsuba independent"]["seconds"] / r["renderers"]["lobe sobol"]["seconds"]
+        same_spp = r["renderers"]["mitsuba independent"]["seconds"] / r["renderers"]["lobe multijitter"]["seconds"]
         print(f"{r['scene']:<8} {r['variant']:<8} {r['reference_rel_mse']:>10.2e} " + " ".join(cells)
               + f" {lobe['efficiency'] / mitsuba['efficiency']:>12.2f} {same_spp:>12.2f}")
     print("lobe/mitsuba: lobe's best efficiency over Mitsuba's best (> 1: lobe reaches an error sooner); "
-          "at equal spp: Mitsuba independent's seconds over lobe sobol's (compare.py's ratio, at this size)")
+          "at equal spp: Mitsuba independent's seconds over lobe multijitter's (compare.py's ratio, at this size)")
 
 
 if __name__ == "__main__":

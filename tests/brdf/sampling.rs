@@ -158,8 +158,9 @@ fn nothing_is_ever_non_finite() {
 /// stratified points stay stratified within each strategy. 256 Sobol points estimate a
 /// polished dielectric's albedo (Rs 0.05, Rd 0.8, n = 1000, seen at 30°; the half-and-half
 /// mixture) with 0.086× the RMS error of 256 independent numbers (over 200 point sets, when
-/// written); picking with a number of its own gave 1.0×, each strategy's half a random subset
-/// of the points. Asserted < 0.3×: each RMS, over 200 sets, is good to ~5 % (1/√400).
+/// written; multijitter points 0.090×); picking with a number of its own gave 1.0×, each
+/// strategy's half a random subset of the points. Asserted < 0.3× for both stratified
+/// samplers: each RMS, over 200 sets, is good to ~5 % (1/√400).
 #[test]
 fn stratified_numbers_stay_stratified_through_the_mixture() {
     use lobe::sampler::{Sampler, SamplerKind};
@@ -171,7 +172,7 @@ fn stratified_numbers_stay_stratified_through_the_mixture() {
         for pixel in 0..200 {
             let mut estimate = 0.0;
             for k in 0..256 {
-                let mut sampler = Sampler::new(kind, 9, pixel, k);
+                let mut sampler = Sampler::new(kind, 9, pixel, k, 256);
                 if let Some(s) = m.sample(wo, sampler.get2(), Sampling::MisHalf) {
                     estimate += s.weight().x as f64 / 256.0;
                 }
@@ -180,7 +181,10 @@ fn stratified_numbers_stay_stratified_through_the_mixture() {
         }
         (sum2 / 200.0).sqrt()
     };
-    let (sobol, independent) = (rms(SamplerKind::Sobol), rms(SamplerKind::Independent));
-    eprintln!("albedo {exact:.4}: RMS error of 256 samples, Sobol {sobol:.2e}, independent {independent:.2e}");
-    assert!(sobol < 0.3 * independent, "Sobol {sobol:.3e} against independent {independent:.3e}");
+    let independent = rms(SamplerKind::Independent);
+    for kind in [SamplerKind::Sobol, SamplerKind::Multijitter] {
+        let stratified = rms(kind);
+        eprintln!("albedo {exact:.4}: RMS error of 256 samples, {kind:?} {stratified:.2e}, independent {independent:.2e}");
+        assert!(stratified < 0.3 * independent, "{kind:?} {stratified:.3e} against independent {independent:.3e}");
+    }
 }

@@ -172,7 +172,7 @@ radiance = 10.0
             hi = size / 2.0
         ));
         let ground = s.accel.primitives().position(|p| matches!(p, Primitive::Quad { edge1, .. } if edge1.x == size)).unwrap();
-        let mut sampler = lobe::sampler::Sampler::new(lobe::sampler::SamplerKind::Independent, 1, 2, 3);
+        let mut sampler = lobe::sampler::Sampler::new(lobe::sampler::SamplerKind::Independent, 1, 2, 3, 4);
         let mut shadowed = 0;
         for k in 0..2000 {
             let p = Vec3::new(-3.0 + 6.0 * sampler.get1(), 0.0, -3.0 + 6.0 * sampler.get1());

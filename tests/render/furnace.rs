@@ -145,14 +145,14 @@ fn furnace_rejects_a_two_percent_bias() {
     assert!((bias / var_sum.sqrt()).abs() > 4.0, "a 2 % bias went unseen: z = {}", bias / var_sum.sqrt());
 }
 
-/// The Sobol sampler (the default) is unbiased and beats independent numbers: over 8
-/// renders with different seeds, the mean furnace image matches the quadrature within 4
+/// Both stratified samplers (multijitter, the default, and Sobol) are unbiased and beat
+/// independent numbers: over 8 renders with different seeds, the mean furnace image matches the quadrature within 4
 /// standard errors of the replicas (randomised QMC: each render's own sample variance would
 /// overstate its error, the spread of the replicas does not), and its per-pixel mean squared
 /// error is below 0.7× that of independent samples at the same spp (docs/accuracy.md measures
 /// ~3× in efficiency on such scenes; here, 8× lower MSE).
 #[test]
-fn sobol_is_unbiased_and_beats_independent_samples() {
+fn stratified_samplers_are_unbiased_and_beat_independent_samples() {
     let text = furnace_scene("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 100.0\nnv = 100.0", "mis");
     let table = albedo_table(&scene(&text).materials[0]);
     let replica = |sampler: &str, seed: u64| {
@@ -173,15 +173,17 @@ fn sobol_is_unbiased_and_beats_independent_samples() {
         (bias / (SIZE * SIZE) as f64, se / n as f64)
     };
     const REPLICAS: u64 = 8;
-    let sobol: Vec<(f64, f64)> = (0..REPLICAS).map(|k| replica("sobol", 100 + k)).collect();
     let independent: Vec<(f64, f64)> = (0..REPLICAS).map(|k| replica("independent", 100 + k)).collect();
-    let n = REPLICAS as f64;
-    let mean_bias = sobol.iter().map(|r| r.0).sum::<f64>() / n;
-    let spread = (sobol.iter().map(|r| (r.0 - mean_bias).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
-    assert!(mean_bias.abs() < 4.0 * spread, "Sobol mean bias {mean_bias:.2e}, standard error {spread:.2e}");
     let mse = |rs: &[(f64, f64)]| rs.iter().map(|r| r.1).sum::<f64>() / rs.len() as f64;
-    let (mse_sobol, mse_independent) = (mse(&sobol), mse(&independent));
-    assert!(mse_sobol < 0.7 * mse_independent, "per-pixel MSE: Sobol {mse_sobol:.3e}, independent {mse_independent:.3e}");
+    let n = REPLICAS as f64;
+    for sampler in ["multijitter", "sobol"] {
+        let stratified: Vec<(f64, f64)> = (0..REPLICAS).map(|k| replica(sampler, 100 + k)).collect();
+        let mean_bias = stratified.iter().map(|r| r.0).sum::<f64>() / n;
+        let spread = (stratified.iter().map(|r| (r.0 - mean_bias).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        assert!(mean_bias.abs() < 4.0 * spread, "{sampler}: mean bias {mean_bias:.2e}, standard error {spread:.2e}");
+        let (mse_stratified, mse_independent) = (mse(&stratified), mse(&independent));
+        assert!(mse_stratified < 0.7 * mse_independent, "per-pixel MSE: {sampler} {mse_stratified:.3e}, independent {mse_independent:.3e}");
+    }
 }
 
 /// Anisotropy against the quadrature: a quad of an anisotropic metal (nu = 10 across its
