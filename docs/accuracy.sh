@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates docs/accuracy/: `lobe converge` on every stored reference, every strategy,
 # and a table of efficiencies (docs/accuracy/efficiency.csv); then the default strategy with
-# each sampler, independent against Sobol (docs/accuracy/samplers/, samplers.csv). About
-# 8 minutes on 2 cores.
+# each sampler: independent, Sobol and multijitter (docs/accuracy/samplers/, samplers.csv).
+# About 10 minutes on 2 cores.
 # Usage: bash docs/accuracy.sh   (from the repository root)
 set -euo pipefail
 cargo build --release --quiet
@@ -32,6 +32,6 @@ all() {
 }
 { echo "reference,strategy,efficiency_at_1024_spp"; all; } > "$out/efficiency.csv"
 cat "$out/efficiency.csv"
-strategies=mis samplers=independent,sobol sub=samplers/
+strategies=mis samplers=independent,sobol,multijitter sub=samplers/
 { echo "reference,strategy_and_sampler,efficiency_at_1024_spp"; all; } > "$out/samplers.csv"
 cat "$out/samplers.csv"
