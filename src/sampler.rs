@@ -15,8 +15,10 @@
 //! Memo 13-01, 2013; Mitsuba 3's `multijitter`), padded in 2D the same way: a pixel's `count`
 //! samples take distinct cells of an m × n grid (m a power of two near √count, m·n ≥ count:
 //! one sample a cell when they are equal, as for every power-of-two count), jittered within
-//! their cell and, across the grid, one to each of the m·n columns and rows of the fine grid. It needs the sample count in advance; at the bench scenes' 64 it
-//! leaves 7–19 % less error than Sobol (docs/performance.md).
+//! their cell and, across the grid, one to each of the m·n columns and rows of the fine grid.
+//! It needs the sample count in advance; at the bench scenes' 64 it leaves 3–17 % less error
+//! than Sobol, whose shuffle pairs one dimension pair's points with another's by a
+//! tree-structured permutation (docs/accuracy.md).
 
 use crate::sampling::ONE_MINUS_EPSILON;
 use glam::Vec2;
@@ -56,8 +58,8 @@ impl SamplerKind {
 const STRATIFIED_DIMENSIONS: u64 = 8;
 
 /// The multijitter sampler's pattern has at most this many cells (4096²); a pixel's samples
-/// past it start on the pattern again, in new cells' jitter. f32 coordinates could not tell
-/// finer cells apart.
+/// past it start on the pattern again, with new jitter. f32 coordinates could not tell finer
+/// cells apart.
 const MULTIJITTER_CELLS: u32 = 1 << 24;
 
 pub struct Sampler {
@@ -139,10 +141,11 @@ impl Sampler {
         Vec2::new(to_unit(x), to_unit(y))
     }
 
-    /// Kensler's `cmj`: the sample's cell (col, row) of the m × n grid, a permutation of the
-    /// pixel's samples over the cells; within it, the fine column is the same permutation of
-    /// rows for every cell of a column, and the fine row likewise of columns, so that the
-    /// pixel's points fall one to each fine column and fine row ("correlated"); then jitter.
+    /// Kensler's `cmj`: the sample's cell (col, row) of the m × n grid, by a permutation of the
+    /// pixel's samples over the cells; within it, the fine column is a permutation of the rows,
+    /// the same for every column, and the fine row one of the columns, the same for every row
+    /// ("correlated"), so that the pixel's points fall one to each fine column and fine row;
+    /// then jitter.
     #[inline]
     fn multijitter(&self, shuffle: u32, sx: u32, sy: u32) -> Vec2 {
         let (m, n) = (1 << self.log2_m, self.n);

@@ -146,11 +146,12 @@ fn furnace_rejects_a_two_percent_bias() {
 }
 
 /// Both stratified samplers (multijitter, the default, and Sobol) are unbiased and beat
-/// independent numbers: over 8 renders with different seeds, the mean furnace image matches the quadrature within 4
-/// standard errors of the replicas (randomised QMC: each render's own sample variance would
-/// overstate its error, the spread of the replicas does not), and its per-pixel mean squared
-/// error is below 0.7× that of independent samples at the same spp (docs/accuracy.md measures
-/// ~3× in efficiency on such scenes; here, 8× lower MSE).
+/// independent numbers: over 8 renders with different seeds, the mean furnace image matches
+/// the quadrature within 4 standard errors of the replicas (randomised QMC: each render's own
+/// sample variance would overstate its error, the spread of the replicas does not), and its
+/// per-pixel mean squared error is below 0.7× that of independent samples at the same spp
+/// (docs/accuracy.md measures 3.7× (Sobol) and 3.8× (multijitter) in efficiency on the furnace
+/// reference; here Sobol's MSE was 8× lower when written).
 #[test]
 fn stratified_samplers_are_unbiased_and_beat_independent_samples() {
     let text = furnace_scene("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 100.0\nnv = 100.0", "mis");
