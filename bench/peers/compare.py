@@ -105,8 +105,9 @@ def main():
             # default's run last, so that the image the peers' means are set against is its.
             times, independent = [], []
             for k in range(args.runs):
-                for sampler, out in [("independent", independent), ("multijitter", times)]:
-                    out.append(lobe_render(file, lobe_exr, k, defines([f"render.sampler={sampler}"]) + defs))
+                # The default run names no sampler: whatever lobe's default is, it is timed.
+                for sampler, out in [(defines(["render.sampler=independent"]), independent), ([], times)]:
+                    out.append(lobe_render(file, lobe_exr, k, sampler + defs))
             row = {"variant": v["name"], "lobe_seconds": statistics.median(times), "lobe_runs": times,
                    "lobe_independent_seconds": statistics.median(independent), "lobe_independent_runs": independent}
             base = image_mean(lobe_exr)

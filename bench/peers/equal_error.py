@@ -35,6 +35,7 @@ SCENES = os.path.join(ROOT, "scenes", "bench")
 # Mitsuba 3's samplers with a power-of-two or square sample count of 64; `orthogonal` needs a
 # prime-power side (64 = 8² is not), and `stratified` is multijitter without its jitter.
 MITSUBA_SAMPLERS = ["independent", "multijitter", "ldsampler"]
+# lobe's default (the scene files name none) first: "at equal spp" times it.
 LOBE_SAMPLERS = ["multijitter", "sobol", "independent"]
 # As `lobe bench` has them (src/bench.rs: SCENES, GLOSSY).
 VARIANTS = [("lambert", []), ("glossy", METAL)]
@@ -125,11 +126,11 @@ def report(results):
             cells.append(f"{p['seconds']:>22.3f} {p['rel_mse']:>9.2e} {p['efficiency']:>7.0f}")
         best = lambda who: max((p for l, p in r["renderers"].items() if l.startswith(who)), key=lambda p: p["efficiency"])
         lobe, mitsuba = best("lobe"), best("mitsuba")
-        same_spp = r["renderers"]["mitsuba independent"]["seconds"] / r["renderers"]["lobe multijitter"]["seconds"]
+        same_spp = r["renderers"]["mitsuba independent"]["seconds"] / r["renderers"][f"lobe {LOBE_SAMPLERS[0]}"]["seconds"]
         print(f"{r['scene']:<8} {r['variant']:<8} {r['reference_rel_mse']:>10.2e} " + " ".join(cells)
               + f" {lobe['efficiency'] / mitsuba['efficiency']:>12.2f} {same_spp:>12.2f}")
     print("lobe/mitsuba: lobe's best efficiency over Mitsuba's best (> 1: lobe reaches an error sooner); "
-          "at equal spp: Mitsuba independent's seconds over lobe multijitter's (compare.py's ratio, at this size)")
+          "at equal spp: Mitsuba independent's seconds over lobe's default sampler's (compare.py's ratio, at this size)")
 
 
 if __name__ == "__main__":
