@@ -67,8 +67,7 @@ pub struct Sampler {
     rng: Pcg32,
     /// Hash of (seed, pixel), for the stratified samplers' per-dimension seeds.
     pixel_hash: u64,
-    /// The sample index, and bit-reversed for the Sobol sampler.
-    sample: u32,
+    /// The sample index bit-reversed, for the Sobol sampler.
     index_reversed: u32,
     /// The multijitter pattern: its strata in 1D (the sample count); in 2D its m = 2^log2_m
     /// columns and n rows (m·n ≥ count) and 1/(m·n); this sample's place in each (the index
@@ -106,7 +105,7 @@ impl Sampler {
         let in_count = if sample < count { sample } else { sample % count };
         let in_grid = if sample < cells { sample } else { sample % cells };
         let inv_cells = 1.0 / cells as f32;
-        Sampler { kind, rng, pixel_hash, sample, index_reversed: sample.reverse_bits(), count, log2_m, n, inv_cells, in_count, in_grid, dimension: 0 }
+        Sampler { kind, rng, pixel_hash, index_reversed: sample.reverse_bits(), count, log2_m, n, inv_cells, in_count, in_grid, dimension: 0 }
     }
 
     #[inline]
@@ -118,7 +117,7 @@ impl Sampler {
         if self.kind == SamplerKind::Multijitter {
             // One sample in each of `count` strata.
             let stratum = kensler_permute(self.in_count, self.count, shuffle);
-            return ((stratum as f32 + jitter(self.sample, sx)) / self.count as f32).min(ONE_MINUS_EPSILON);
+            return ((stratum as f32 + self.rng.random::<f32>()) / self.count as f32).min(ONE_MINUS_EPSILON);
         }
         to_unit(laine_karras(self.shuffled_index(shuffle), sx).reverse_bits())
     }
@@ -145,17 +144,18 @@ impl Sampler {
     /// pixel's samples over the cells; within it, the fine column is a permutation of the rows,
     /// the same for every column, and the fine row one of the columns, the same for every row
     /// ("correlated"), so that the pixel's points fall one to each fine column and fine row;
-    /// then jitter.
+    /// then jitter, from PCG (Mitsuba's too), which is cheaper than Kensler's hash of the index.
     #[inline]
-    fn multijitter(&self, shuffle: u32, sx: u32, sy: u32) -> Vec2 {
+    fn multijitter(&mut self, shuffle: u32, sx: u32, sy: u32) -> Vec2 {
         let (m, n) = (1 << self.log2_m, self.n);
         let cell = kensler_permute(self.in_grid, n << self.log2_m, shuffle);
         let (col, row) = (cell & (m - 1), cell >> self.log2_m);
-        let fine_x = kensler_permute(row, n, sx.wrapping_mul(0xa511_e9b3));
-        let fine_y = kensler_permute(col, m, sx.wrapping_mul(0x63d8_3595));
-        // (col + (fine_x + jitter) / n) / m, and likewise y, over the m·n fine columns and rows.
-        let x = ((col * n + fine_x) as f32 + jitter(self.sample, sy)) * self.inv_cells;
-        let y = ((row * m + fine_y) as f32 + jitter(self.sample, sy ^ 0x711a_d6a5)) * self.inv_cells;
+        let fine_x = fine_permute(row, n, sx);
+        let fine_y = fine_permute(col, m, sy);
+        let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());
+        // (col + (fine_x + jx) / n) / m, and likewise y, over the m·n fine columns and rows.
+        let x = ((col * n + fine_x) as f32 + jx) * self.inv_cells;
+        let y = ((row * m + fine_y) as f32 + jy) * self.inv_cells;
         Vec2::new(x.min(ONE_MINUS_EPSILON), y.min(ONE_MINUS_EPSILON))
     }
 
@@ -208,20 +208,26 @@ fn kensler_permute(mut i: u32, len: u32, seed: u32) -> u32 {
     }
 }
 
-/// Kensler's `randfloat`: a hash of (i, seed) as a number in [0, 1).
+/// A hashed permutation of 0..len for the fine columns and rows, where a power-of-two len is
+/// the usual case: xors with the seed, multiplications by odd numbers and xor-shifts, each a
+/// bijection on the index's bits, in place of Kensler's nine multiplications; other lens take
+/// his. Its two multiplications cost a third of his, and the bench scenes' error at 64 spp
+/// fell by 2–4 % with it (docs/performance.md), where an affine map alone (one
+/// multiplication) raised it by 1–2 %. The cells' shuffle keeps Kensler's hash: it pairs one
+/// dimension pair's points with another's, and a cheaper hash there lowered one bench scene's
+/// error and raised another's.
 #[inline]
-fn jitter(mut i: u32, seed: u32) -> f32 {
-    i ^= seed;
-    i ^= i >> 17;
-    i ^= i >> 10;
-    i = i.wrapping_mul(0xb365_34e5);
-    i ^= i >> 12;
-    i ^= i >> 21;
-    i = i.wrapping_mul(0x93fc_4795);
-    i ^= 0xdf6e_307f;
-    i ^= i >> 17;
-    i = i.wrapping_mul(1 | seed >> 18);
-    to_unit(i)
+fn fine_permute(i: u32, len: u32, seed: u32) -> u32 {
+    if !len.is_power_of_two() {
+        return kensler_permute(i, len, seed);
+    }
+    let w = len - 1;
+    let mut p = (i ^ seed) & w;
+    p = p.wrapping_mul(seed >> 16 | 1) & w;
+    p ^= p >> (w.count_ones() / 2 + 1);
+    p = (p.wrapping_mul(0x2c1b_3c6d) ^ (seed >> 8)) & w;
+    p ^= p >> 1;
+    p.wrapping_mul(0x297a_2d39) & w
 }
 
 pub(crate) fn splitmix64(mut x: u64) -> u64 {
@@ -373,13 +379,25 @@ mod tests {
     #[test]
     fn kensler_permute_is_a_permutation() {
         for len in 1..=300u32 {
-            for seed in [0u32, 1, 0x9e37_79b9, u32::MAX] {
-                let mut seen = vec![false; len as usize];
-                for i in 0..len {
-                    let j = kensler_permute(i, len, seed) as usize;
-                    assert!(j < len as usize && !seen[j], "len {len}, seed {seed:#x}, i {i}");
-                    seen[j] = true;
-                }
+            assert_permutes(kensler_permute, len);
+        }
+    }
+
+    /// Every power of two up to the pattern's largest side (2^12 of 4096²), and others.
+    #[test]
+    fn fine_permute_is_a_permutation() {
+        for len in (0..=12).map(|k| 1u32 << k).chain([3, 5, 48, 100]) {
+            assert_permutes(fine_permute, len);
+        }
+    }
+
+    fn assert_permutes(permute: fn(u32, u32, u32) -> u32, len: u32) {
+        for seed in [0u32, 1, 0x9e37_79b9, 0x0001_0000, u32::MAX] {
+            let mut seen = vec![false; len as usize];
+            for i in 0..len {
+                let j = permute(i, len, seed) as usize;
+                assert!(j < len as usize && !seen[j], "len {len}, seed {seed:#x}, i {i}");
+                seen[j] = true;
             }
         }
     }
