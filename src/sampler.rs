@@ -16,7 +16,7 @@
 //! samples take distinct cells of an m × n grid (m a power of two near √count, m·n ≥ count:
 //! one sample a cell when they are equal, as for every power-of-two count), jittered within
 //! their cell and, across the grid, one to each of the m·n columns and rows of the fine grid.
-//! It needs the sample count in advance; at the bench scenes' 64 it leaves 3–17 % less error
+//! It needs the sample count in advance; at the bench scenes' 64 it leaves 5–21 % less error
 //! than Sobol, whose shuffle pairs one dimension pair's points with another's by a
 //! tree-structured permutation (docs/accuracy.md).
 
@@ -211,11 +211,11 @@ fn kensler_permute(mut i: u32, len: u32, seed: u32) -> u32 {
 /// A hashed permutation of 0..len for the fine columns and rows, where a power-of-two len is
 /// the usual case: xors with the seed, multiplications by odd numbers and xor-shifts, each a
 /// bijection on the index's bits, in place of Kensler's nine multiplications; other lens take
-/// his. Its two multiplications cost a third of his, and the bench scenes' error at 64 spp
-/// fell by 2–4 % with it (docs/performance.md), where an affine map alone (one
-/// multiplication) raised it by 1–2 %. The cells' shuffle keeps Kensler's hash: it pairs one
-/// dimension pair's points with another's, and a cheaper hash there lowered one bench scene's
-/// error and raised another's.
+/// his. Its two multiplications cost a third of his, and with it the bench scenes' error at
+/// 64 spp fell by 1.5–9 % on seven of eight, rising 0.6 % on the eighth (docs/performance.md's
+/// steps table, by `bash bench/peers/run.sh --equal-error`). The cells' shuffle keeps
+/// Kensler's hash: it pairs one dimension pair's points with another's, and a cheaper hash
+/// there lowered one bench scene's error and raised another's.
 #[inline]
 fn fine_permute(i: u32, len: u32, seed: u32) -> u32 {
     if !len.is_power_of_two() {
