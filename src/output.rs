@@ -57,7 +57,10 @@ pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers) -> Resul
     let mut attributes = LayerAttributes::named("lobe");
     attributes.other.insert(Text::from("spp"), AttributeValue::I32(film.spp as i32));
     let size = (film.width as usize, film.height as usize);
-    let layer = Layer::new(size, attributes, Encoding::FAST_LOSSLESS, AnyChannels::sort(SmallVec::from_vec(channels)));
+    // Blocks in increasing order: with the writer's default (unspecified), they are stored in
+    // the order its threads finish compressing them, and the same image made different files.
+    let encoding = Encoding { line_order: LineOrder::Increasing, ..Encoding::FAST_LOSSLESS };
+    let layer = Layer::new(size, attributes, encoding, AnyChannels::sort(SmallVec::from_vec(channels)));
     write_atomically(path, |tmp| {
         Image::from_layer(layer).write().to_file(tmp).with_context(|| format!("cannot write {}", path.display()))
     })

@@ -124,6 +124,27 @@ fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
     assert_eq!(image::open(dir.join("out.png")).unwrap().width(), 20);
 }
 
+/// The same render makes the same file, byte for byte, whatever the thread count: the image
+/// does not depend on which thread rendered a tile, nor the file on which thread compressed a
+/// block (12 blocks of 64 × 64 here).
+#[test]
+fn a_render_is_the_same_file_for_any_thread_count() {
+    let dir = scratch("threads");
+    std::fs::write(dir.join("s.toml"), SCENE).unwrap();
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_owned();
+    let files: Vec<Vec<u8>> = ["1", "2", "2"]
+        .iter()
+        .enumerate()
+        .map(|(i, threads)| {
+            let out = p(&format!("{i}.exr"));
+            let o = lobe(&["render", &p("s.toml"), "-o", &out, "--threads", threads, "-D", "film.width=256", "-D", "film.height=160"]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            std::fs::read(&out).unwrap()
+        })
+        .collect();
+    assert!(files[0] == files[1] && files[1] == files[2], "the three renders' files differ");
+}
+
 #[test]
 fn render_refuses_bad_input_before_writing_anything() {
     let dir = scratch("render-bad");
