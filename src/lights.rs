@@ -181,9 +181,11 @@ pub struct Lights {
 
 impl Lights {
     /// `scene_radius` sizes the environment's power (π L̄ over a disc of that radius).
-    pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, scene_radius: f32) -> Self {
+    /// `sample_environment`: whether light samples go to the environment too; where they do
+    /// not, only BRDF samples find it, and `pdf_environment` is 0 (their MIS weight 1).
+    pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, scene_radius: f32, sample_environment: bool) -> Self {
         let mut power: Vec<f32> = area.iter().map(|l| PI * luminance(l.radiance) * l.area).collect();
-        if let Some(env) = &environment {
+        if let Some(env) = environment.as_ref().filter(|_| sample_environment) {
             power.push(PI * luminance(env.mean_radiance()) * PI * scene_radius * scene_radius);
         }
         let pick = (!power.is_empty()).then(|| Distribution1D::new(power));
@@ -225,7 +227,7 @@ impl Lights {
     /// The density with which `sample` picks the environment and direction `d`.
     pub fn pdf_environment(&self, d: Vec3) -> f32 {
         match (&self.pick, &self.environment) {
-            (Some(pick), Some(env)) => pick.discrete_pdf(pick.len() - 1) * env.pdf(d),
+            (Some(pick), Some(env)) if pick.len() > self.area.len() => pick.discrete_pdf(pick.len() - 1) * env.pdf(d),
             _ => 0.0,
         }
     }
@@ -273,7 +275,7 @@ mod tests {
     fn each_light_keeps_its_share_of_a_pixels_points_stratified() {
         let quad = |x: f32| Primitive::Quad { corner: Vec3::new(x, 2.0, 0.0), edge1: Vec3::X, edge2: Vec3::Z };
         let area = (0..2).map(|i| AreaLight::new(i, quad(3.0 * i as f32), Vec3::ONE).unwrap()).collect();
-        let lights = Lights::new(area, None, 10.0);
+        let lights = Lights::new(area, None, 10.0, true);
         let mut on = [Vec::new(), Vec::new()];
         for k in 0..64 {
             let mut sampler = crate::sampler::Sampler::new(crate::sampler::SamplerKind::Sobol, 5, 77, k, 64);
@@ -291,6 +293,20 @@ mod tests {
                 }
                 assert!(cells.iter().all(|&c| c == 1), "light {light}, {nx}×{ny} cells: {cells:?}");
             }
+        }
+    }
+
+    /// Left to BRDF sampling, the environment gets none of the light samples, all of which
+    /// then go to the area lights, and has no light-sample density.
+    #[test]
+    fn an_environment_left_to_brdf_sampling_takes_no_light_samples() {
+        let quad = Primitive::Quad { corner: Vec3::new(0.0, 2.0, 0.0), edge1: Vec3::X, edge2: Vec3::Z };
+        for sample_environment in [false, true] {
+            let area = vec![AreaLight::new(0, quad, Vec3::ONE).unwrap()];
+            let lights = Lights::new(area, Some(Environment::Constant(Vec3::ONE)), 10.0, sample_environment);
+            let to_environment = (0..256).filter(|&k| lights.sample(Vec3::ZERO, Vec2::new((k as f32 + 0.5) / 256.0, 0.5)).is_some_and(|s| s.point.is_none())).count();
+            assert_eq!(to_environment > 0, sample_environment);
+            assert_eq!(lights.pdf_environment(Vec3::X) > 0.0, sample_environment);
         }
     }
 

@@ -270,13 +270,14 @@ fn ctrl_c_writes_the_image_so_far() {
 
 /// A sample whose value is not finite never reaches the film: it is counted and reported.
 /// Crafted input: an environment of 3.4e38 (just under f32::MAX, so the loader accepts it)
-/// overflows once a light-sample weight multiplies it.
+/// overflows once a light-sample weight multiplies it; the lobe-only strategy, with which a
+/// constant environment gets light samples.
 #[test]
 fn non_finite_samples_are_dropped_counted_and_reported() {
     let dir = scratch("nonfinite");
     std::fs::write(dir.join("scene.toml"), GOOD.replacen("radiance = 0.5", "radiance = 3.4e38", 1).replace("spp = 2", "spp = 16")).unwrap();
     std::fs::write(dir.join("tri.obj"), TRI).unwrap();
-    let o = lobe(&dir, &["render", "scene.toml", "-o", "out.exr", "--stats", "stats.json"]);
+    let o = lobe(&dir, &["render", "scene.toml", "-o", "out.exr", "--stats", "stats.json", "--sampling", "lobe"]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).unwrap()).unwrap();

@@ -165,7 +165,13 @@ impl Builder {
         let area = self.emitters.iter().filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance)).collect();
         let (lo, hi) = bounds_of(self.primitives.iter().copied());
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
-        let lights = Lights::new(area, environment, radius);
+        // A constant environment is left to BRDF sampling, which draws directions toward it as
+        // a light sample would have to, in proportion to f·cos (exactly so for Lambert), where
+        // a light sample, uniform over the sphere, spent half its draws below the surface and a
+        // share of every pixel's samples taken from the other lights. Not with the lobe-only
+        // strategy: its density vanishes away from the lobe where a diffuse term does not.
+        let sample_environment = !matches!(environment, Some(Environment::Constant(_))) || settings.sampling == Sampling::Lobe;
+        let lights = Lights::new(area, environment, radius, sample_environment);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
         Scene {
             origin,

@@ -126,7 +126,8 @@ fn mtl_materials_and_emitters_load() {
 }
 
 /// A lat-long map of constant 0.5 scaled by 2 lights the scene as a constant environment of
-/// 1 does: the two image means agree within 4 combined standard errors.
+/// 1 does: the two image means agree within 4 combined standard errors. The map takes light
+/// samples and the constant does not, so this also holds the two estimators to one answer.
 #[test]
 fn an_environment_map_matches_the_constant_it_equals() {
     let dir = temp_dir("env");
@@ -146,6 +147,20 @@ fn an_environment_map_matches_the_constant_it_equals() {
     let ((a, va), (b, vb)) = (mean(&constant), mean(&mapped));
     assert!((a - b).abs() < 4.0 * (va + vb).sqrt(), "{a} vs {b} (σ = {})", (va + vb).sqrt());
     assert!(a > 0.1);
+}
+
+/// A constant environment is left to BRDF sampling (no light-sample density toward it) but
+/// under the lobe-only strategy; an environment map always takes light samples.
+#[test]
+fn a_constant_environment_takes_light_samples_only_under_the_lobe_strategy() {
+    let dir = temp_dir("env-sampling");
+    exr::prelude::write_rgb_file(dir.join("half.exr"), 8, 4, |_, _| (0.5f32, 0.5f32, 0.5f32)).unwrap();
+    let mapped = SMALL.replace("radiance = 0.2\n[materials.a]", "radiance = 0.2\nmap = \"half.exr\"\n[materials.a]");
+    for (text, sampling, light_sampled) in [(SMALL, "mis", false), (SMALL, "cosine", false), (SMALL, "lobe", true), (&mapped[..], "mis", true)] {
+        let overrides = lobe::scene::parse_overrides([format!("render.sampling=\"{sampling}\"")]).unwrap();
+        let s = Scene::parse(text, &dir.join("s.toml"), &overrides).unwrap_or_else(|e| panic!("{e:#}"));
+        assert_eq!(s.lights.pdf_environment(glam::Vec3::X) > 0.0, light_sampled, "{sampling}, map: {}", text.contains("map"));
+    }
 }
 
 #[test]
