@@ -16,7 +16,7 @@
 //! samples take distinct cells of an m × n grid (m a power of two near √count, m·n ≥ count:
 //! one sample a cell when they are equal, as for every power-of-two count), jittered within
 //! their cell and, across the grid, one to each of the m·n columns and rows of the fine grid.
-//! It needs the sample count in advance; at the bench scenes' 64 it leaves 5–21 % less error
+//! It needs the sample count in advance; at the bench scenes' 64 it leaves 4–14 % less error
 //! than Sobol, whose shuffle pairs one dimension pair's points with another's by a
 //! tree-structured permutation (docs/accuracy.md).
 
