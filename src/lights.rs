@@ -1,6 +1,7 @@
 //! Emitters: one-sided area lights (scene quads and emissive OBJ triangles) and the
 //! environment (constant, or a lat-long map importance-sampled by radiance × sin θ).
-//! One light is picked per shading point in proportion to its power.
+//! One light is picked per shading point in proportion to its power; the scene decides
+//! whether the environment is among them (`Lights::new`).
 
 use crate::distribution::{Distribution1D, Distribution2D};
 use crate::geometry::{Hit, Primitive, quad_hit, quad_point, triangle_hit, triangle_point};

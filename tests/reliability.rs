@@ -270,8 +270,8 @@ fn ctrl_c_writes_the_image_so_far() {
 
 /// A sample whose value is not finite never reaches the film: it is counted and reported.
 /// Crafted input: an environment of 3.4e38 (just under f32::MAX, so the loader accepts it)
-/// overflows once a light-sample weight multiplies it; the lobe-only strategy, with which a
-/// constant environment gets light samples.
+/// overflows once a light-sample weight multiplies it, so the scene renders under the lobe-only
+/// strategy, the one with which a constant environment takes light samples.
 #[test]
 fn non_finite_samples_are_dropped_counted_and_reported() {
     let dir = scratch("nonfinite");
