@@ -150,8 +150,9 @@ fn furnace_rejects_a_two_percent_bias() {
 /// the quadrature within 4 standard errors of the replicas (randomised QMC: each render's own
 /// sample variance would overstate its error, the spread of the replicas does not), and its
 /// per-pixel mean squared error is below 0.7× that of independent samples at the same spp
-/// (docs/accuracy.md measures 3.7× (Sobol) and 3.8× (multijitter) in efficiency on the furnace
-/// reference; here Sobol's MSE was 8× lower when written).
+/// (docs/accuracy.md measures 2.4× (Sobol) and 2.5× (multijitter) in efficiency on the furnace
+/// reference, 3.7× and 3.8× before the environment was left to BRDF sampling; here Sobol's MSE
+/// was 8× lower when written).
 #[test]
 fn stratified_samplers_are_unbiased_and_beat_independent_samples() {
     let text = furnace_scene("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 100.0\nnv = 100.0", "mis");
