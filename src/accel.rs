@@ -292,6 +292,39 @@ impl Bvh4 {
         }
     }
 
+    /// The surface area heuristic's cost of a ray that enters the root's box, in tests: one
+    /// per node and one per packet or shape of a leaf, each weighted by the odds that the ray
+    /// enters its box (the box's area over the root's).
+    fn sah_cost(&self) -> f32 {
+        if self.root == EMPTY {
+            return 0.0;
+        }
+        if self.root & LEAF != 0 {
+            return leaf_range(self.root).1 as f32;
+        }
+        let half_area = |node: &Node, slot: usize| {
+            let e = Vec3::new(node.bounds[3][slot] - node.bounds[0][slot], node.bounds[4][slot] - node.bounds[1][slot], node.bounds[5][slot] - node.bounds[2][slot]);
+            e.x * e.y + e.y * e.z + e.z * e.x
+        };
+        let root = &self.nodes[self.root as usize];
+        let (lo, hi) = (Vec3::new(root.bounds[0].min_element(), root.bounds[1].min_element(), root.bounds[2].min_element()), Vec3::new(root.bounds[3].max_element(), root.bounds[4].max_element(), root.bounds[5].max_element()));
+        let e = hi - lo;
+        let root_area = (e.x * e.y + e.y * e.z + e.z * e.x).max(f32::MIN_POSITIVE);
+        let (mut cost, mut todo) = (0.0, vec![(self.root, 1.0f32)]);
+        while let Some((i, odds)) = todo.pop() {
+            cost += odds;
+            let node = &self.nodes[i as usize];
+            for slot in (0..4).filter(|&slot| node.child[slot] != EMPTY) {
+                let odds = (half_area(node, slot) / root_area).min(1.0);
+                match node.child[slot] {
+                    code if code & LEAF != 0 => cost += odds * leaf_range(code).1 as f32,
+                    child => todo.push((child, odds)),
+                }
+            }
+        }
+        cost
+    }
+
     fn memory_bytes(&self) -> usize {
         std::mem::size_of_val(self.nodes.as_slice())
     }
@@ -424,19 +457,40 @@ impl<P: Packet> Packed<P> {
     /// them from `order.len()` on and appending their input indices to `order`. Unless
     /// `P::MIXES_GROUPS`, a packet holds one group's primitives only, so a leaf whose
     /// primitives span groups takes a packet each.
+    ///
+    /// A few primitives whose boxes overlap, as the Cornell box's walls do, cost less tested
+    /// all at once than through a tree, whose every node a ray from inside enters: they go in
+    /// one leaf when the surface area heuristic says so (`Bvh4::sah_cost`; the Cornell box's 16
+    /// quads: 5.0 tests through the tree against 4 packets, 7 % fewer instructions in a render).
     fn build(primitives: &[Primitive], groups: &[u32], index: &[u32], data: &[P::Lane], positions: Vec<Vec3>, order: &mut Vec<u32>) -> Self {
         let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let group = |k: u32| groups[index[k as usize] as usize];
-        let (mut packets, mut info) = (Vec::with_capacity(kind.len() / 3), Vec::with_capacity(kind.len() / 3));
+        let bvh2 = build_bvh2(&kind);
+        let base = order.len() as u32;
+        let (mut packed, mut numbered) = Self::pack(&bvh2, P::LEAF_SIZE, P::MERGE_AREA, &group, index, data, base);
+        let mut by_group: Vec<u32> = kind.iter().enumerate().map(|(k, _)| group(k as u32)).collect();
+        by_group.sort_unstable();
+        let one_leaf: usize = by_group.chunk_by(|a, b| P::MIXES_GROUPS || a == b).map(|run| run.len().div_ceil(4)).sum();
+        if (1..=LEAF_MAX).contains(&one_leaf) && (one_leaf as f32) < packed.bvh.sah_cost() {
+            (packed, numbered) = Self::pack(&bvh2, kind.len(), f32::INFINITY, &group, index, data, base);
+        }
+        order.extend(numbered);
+        Packed { positions, ..packed }
+    }
+
+    /// `build`'s packing under the 4-wide collapse with `leaf_size` and `merge_area`: the
+    /// packets, numbered from `base`, and their primitives' input indices in that order.
+    fn pack(bvh2: &Bvh2, leaf_size: usize, merge_area: f32, group: &dyn Fn(u32) -> u32, index: &[u32], data: &[P::Lane], base: u32) -> (Self, Vec<u32>) {
+        let (mut packets, mut info, mut order) = (Vec::new(), Vec::new(), Vec::new());
         let mut lane_groups = Vec::new();
-        let mut leaf_prims = Vec::with_capacity(P::LEAF_SIZE);
-        let bvh = Bvh4::collapse(&build_bvh2(&kind), P::LEAF_SIZE, P::MERGE_AREA, |leaf| {
+        let mut leaf_prims = Vec::with_capacity(leaf_size);
+        let bvh = Bvh4::collapse(bvh2, leaf_size, merge_area, |leaf| {
             leaf_prims.clear();
             leaf_prims.extend_from_slice(leaf);
             leaf_prims.sort_by_key(|&k| group(k));
             let start = packets.len();
             for run in leaf_prims.chunk_by(|&a, &b| P::MIXES_GROUPS || group(a) == group(b)).flat_map(|run| run.chunks(4)) {
-                info.push(PacketInfo { first: order.len() as u32, group: group(run[0]) });
+                info.push(PacketInfo { first: base + order.len() as u32, group: group(run[0]) });
                 if P::MIXES_GROUPS {
                     lane_groups.extend(run.iter().map(|&k| group(k)));
                 }
@@ -446,7 +500,7 @@ impl<P: Packet> Packed<P> {
             }
             leaf_code(start, packets.len() - start)
         });
-        Packed { bvh, packets, positions, info, groups: lane_groups }
+        (Packed { bvh, packets, positions: Vec::new(), info, groups: lane_groups }, order)
     }
 
     /// The group of lane `lane` of packet `packet`.
@@ -847,6 +901,56 @@ mod tests {
             }
             assert!(hits > 400 && blocked == hits, "{triangles} triangles: {hits} hits");
             assert!(accel.quads.packets.len() < 7, "the 7 quads of 3 groups share packets: {}", accel.quads.packets.len());
+        }
+    }
+
+    /// Quads whose boxes overlap (a closed box's walls, seen from inside) go in one leaf, the
+    /// surface area heuristic's choice, and quads far apart under a tree; both answer as brute
+    /// force does.
+    #[test]
+    fn overlapping_quads_share_one_leaf_and_scattered_ones_a_tree() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
+        // Twelve walls (each of the six faces in two halves) and a box of four sides inside.
+        let mut walls = Vec::new();
+        for axis in 0..3 {
+            let (u, v) = (Vec3::AXES[(axis + 1) % 3], Vec3::AXES[(axis + 2) % 3]);
+            for side in [-1.0f32, 1.0] {
+                for half in [0.0f32, 1.0] {
+                    let corner = Vec3::AXES[axis] * side - u - v + v * half;
+                    walls.push(Primitive::Quad { corner, edge1: u * 2.0, edge2: v });
+                }
+            }
+        }
+        for k in 0..4 {
+            let (e1, e2) = (Vec3::Y * 0.6, if k % 2 == 0 { Vec3::X * 0.4 } else { Vec3::Z * 0.4 });
+            let corner = Vec3::new(-0.2, -1.0, -0.2) + if k < 2 { Vec3::ZERO } else { Vec3::new(0.4, 0.0, 0.4) - e2 };
+            walls.push(Primitive::Quad { corner, edge1: e1, edge2: e2 });
+        }
+        let scattered: Vec<Primitive> = (0..16)
+            .map(|k| Primitive::Quad { corner: Vec3::new((k % 4) as f32 * 10.0, 0.0, (k / 4) as f32 * 10.0), edge1: Vec3::X, edge2: Vec3::Z })
+            .collect();
+        for (prims, one_leaf) in [(walls, true), (scattered, false)] {
+            let (accel, order) = Accel::build(&prims, &vec![0; prims.len()], Vertices::default());
+            assert_eq!(accel.quads.bvh.root & LEAF != 0, one_leaf, "root {:x}", accel.quads.bvh.root);
+            let mut hits = 0;
+            for _ in 0..4000 {
+                let [a, b, c] = std::array::from_fn(|_| Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0);
+                let (o, d) = if one_leaf {
+                    (a * 0.9, b.normalize())
+                } else {
+                    // From above toward near one of the quads, which a quarter of these rays hit.
+                    let k = rng.random_range(0..16);
+                    let at = Vec3::new((k % 4) as f32 * 10.0 + c.x + 0.5, 0.0, (k / 4) as f32 * 10.0 + c.z + 0.5);
+                    let o = at + Vec3::new(0.0, 3.0, 0.0) + a;
+                    (o, (at - o).normalize())
+                };
+                let expected = nearest(&prims, o, d, f32::INFINITY);
+                assert_eq!(accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)), expected, "{o} {d}");
+                assert_eq!(accel.occluded(o, d, f32::INFINITY), expected.is_some(), "{o} {d}");
+                hits += expected.is_some() as u32;
+            }
+            assert!(hits > 400, "{hits} hits");
         }
     }
 

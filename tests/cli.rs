@@ -211,8 +211,9 @@ fn bench_reports_every_figure_and_dumps_rays() {
     assert_eq!(r["floor_1_thread"]["rays"], r["incoherent"]["rays"]);
     assert_eq!(r["floor_1_thread"]["hits"].as_u64(), Some(0));
     assert!(r["floor_1_thread"]["mrays_per_second"].as_f64().unwrap() > r["incoherent_1_thread"]["mrays_per_second"].as_f64().unwrap() / 100.0);
-    // 16 quads: at least four packets of four, and 4-wide nodes above them.
-    assert!(r["packets"].as_u64().unwrap() >= 4 && r["bvh_nodes"].as_u64().unwrap() >= 1, "{r}");
+    // 16 quads whose boxes overlap: four packets of four in one leaf, no node above them
+    // (the surface area heuristic's choice, `accel.rs`).
+    assert_eq!((r["packets"].as_u64(), r["bvh_nodes"].as_u64()), (Some(4), Some(0)), "{r}");
     let names: Vec<&str> = r["variants"].as_array().unwrap().iter().map(|v| v["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["lambert", "glossy"]);
     for variant in r["variants"].as_array().unwrap() {
