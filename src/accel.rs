@@ -2,7 +2,7 @@
 //! (leaves of up to eight triangles or four quads, packed four to a packet of SIMD lanes that
 //! is tested at once) and over the spheres and cylinders (leaves of up to four, tested one by
 //! one; a few quads or triangles whose boxes overlap, as a room's walls do, share one leaf
-//! when that is the cheaper by the surface area heuristic). obvhs builds each as a binary BVH
+//! when the surface area heuristic finds that cheaper). obvhs builds each as a binary BVH
 //! (PLOC plus reinsertion); it is collapsed here into 4-wide nodes whose child boxes are
 //! tested in one SIMD step, with the children visited nearest first. obvhs's own CWBVH was
 //! the first choice and reached 0.26–0.40× Embree's incoherent ray rate (docs/performance.md):
