@@ -98,14 +98,18 @@ impl Sampler {
         // a cell's column and row a mask and a shift, and the grid exact for every power-of-two
         // count (8 × 8 at 64, 4 × 8 at 32).
         let log2_m = count.ilog2() / 2;
-        let n = count.div_ceil(1 << log2_m);
+        // count.div_ceil(1 << log2_m), by a shift: the division it compiled to was the
+        // slowest instruction of a sample's set-up.
+        let n = (count + (1 << log2_m) - 1) >> log2_m;
         let cells = n << log2_m;
         let sample = sample as u32;
         // A render's sample indices are below its count; others wrap onto the pattern.
         let in_count = if sample < count { sample } else { sample % count };
         let in_grid = if sample < cells { sample } else { sample % cells };
         let inv_cells = 1.0 / cells as f32;
-        Sampler { kind, rng, pixel_hash, index_reversed: sample.reverse_bits(), count, log2_m, n, inv_cells, in_count, in_grid, dimension: 0 }
+        // Bit reversal is some twenty instructions without a native one: only Sobol needs it.
+        let index_reversed = if kind == SamplerKind::Sobol { sample.reverse_bits() } else { 0 };
+        Sampler { kind, rng, pixel_hash, index_reversed, count, log2_m, n, inv_cells, in_count, in_grid, dimension: 0 }
     }
 
     #[inline]
@@ -224,7 +228,9 @@ fn fine_permute(i: u32, len: u32, seed: u32) -> u32 {
     let w = len - 1;
     let mut p = (i ^ seed) & w;
     p = p.wrapping_mul(seed >> 16 | 1) & w;
-    p ^= p >> (w.count_ones() / 2 + 1);
+    // Half the index's bits, from `trailing_zeros` (one instruction) where `w.count_ones()`,
+    // its equal, is fifteen: baseline x86-64 has no popcount.
+    p ^= p >> (len.trailing_zeros() / 2 + 1);
     p = (p.wrapping_mul(0x2c1b_3c6d) ^ (seed >> 8)) & w;
     p ^= p >> 1;
     p.wrapping_mul(0x297a_2d39) & w
