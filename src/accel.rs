@@ -469,11 +469,13 @@ impl<P: Packet> Packed<P> {
         let bvh2 = build_bvh2(&kind);
         let base = order.len() as u32;
         let (mut packed, mut numbered) = Self::pack(&bvh2, P::LEAF_SIZE, P::MERGE_AREA, &group, index, data, base);
-        let mut by_group: Vec<u32> = kind.iter().enumerate().map(|(k, _)| group(k as u32)).collect();
-        by_group.sort_unstable();
-        let one_leaf: usize = by_group.chunk_by(|a, b| P::MIXES_GROUPS || a == b).map(|run| run.len().div_ceil(4)).sum();
-        if (1..=LEAF_MAX).contains(&one_leaf) && (one_leaf as f32) < packed.bvh.sah_cost() {
-            (packed, numbered) = Self::pack(&bvh2, kind.len(), f32::INFINITY, &group, index, data, base);
+        if (1..=4 * LEAF_MAX).contains(&kind.len()) {
+            let mut by_group: Vec<u32> = (0..kind.len() as u32).map(group).collect();
+            by_group.sort_unstable();
+            let one_leaf: usize = by_group.chunk_by(|a, b| P::MIXES_GROUPS || a == b).map(|run| run.len().div_ceil(4)).sum();
+            if one_leaf <= LEAF_MAX && (one_leaf as f32) < packed.bvh.sah_cost() {
+                (packed, numbered) = Self::pack(&bvh2, kind.len(), f32::INFINITY, &group, index, data, base);
+            }
         }
         order.extend(numbered);
         Packed { positions, ..packed }

@@ -98,8 +98,7 @@ impl Sampler {
         // a cell's column and row a mask and a shift, and the grid exact for every power-of-two
         // count (8 × 8 at 64, 4 × 8 at 32).
         let log2_m = count.ilog2() / 2;
-        // count.div_ceil(1 << log2_m), by a shift: the division it compiled to was the
-        // slowest instruction of a sample's set-up.
+        // count.div_ceil(1 << log2_m) by a shift, where that compiled to a division.
         let n = (count + (1 << log2_m) - 1) >> log2_m;
         let cells = n << log2_m;
         let sample = sample as u32;
