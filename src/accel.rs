@@ -15,7 +15,7 @@
 //! per-vertex data without a per-triangle table of its own.
 
 use crate::geometry::{self, Hit, Primitive, Quad4, Triangle4};
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec3A, Vec4};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
@@ -65,10 +65,10 @@ struct BoxRay {
 
 impl BoxRay {
     fn new(o: Vec3, d: Vec3) -> Self {
-        let inv = d.to_array().map(|c| {
-            let r = 1.0 / c;
-            if r.is_finite() { r } else { f32::MAX.copysign(c) }
-        });
+        // One vector division for the three, each lane as the scalar one would round it.
+        let d = Vec3A::from(d);
+        let r = Vec3A::ONE / d;
+        let inv = Vec3A::select(r.is_finite_mask(), r, Vec3A::splat(f32::MAX).copysign(d)).to_array();
         let near: [usize; 3] = std::array::from_fn(|axis| if inv[axis] < 0.0 { axis + 3 } else { axis });
         BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.map(Vec4::splat), near, far: near.map(|i| (i + 3) % 6) }
     }

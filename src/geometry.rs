@@ -164,7 +164,8 @@ impl Ray {
         if negative {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let shear = Vec3A::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+        // One vector division for the three, each lane rounded as a scalar one.
+        let shear = Vec3A::new(d[kx], d[ky], 1.0) / Vec3A::splat(d[kz]);
         Ray { o: o.into(), d: d.into(), shear, axes: [kx as u8, ky as u8, kz as u8] }
     }
 }
