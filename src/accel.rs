@@ -17,6 +17,7 @@
 use crate::geometry::{self, Hit, Primitive, Quad4, Triangle4};
 use glam::{Vec2, Vec3, Vec3A, Vec4};
 use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::ploc::PlocBuilder;
@@ -79,6 +80,17 @@ impl BoxRay {
 const FAR_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 impl Node {
+    /// The slots that hold a child.
+    fn slots(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..4).filter(|&slot| self.child[slot] != EMPTY)
+    }
+
+    /// Slot `slot`'s box.
+    fn child_box(&self, slot: usize) -> Aabb {
+        let corner = |from: usize| Vec3A::new(self.bounds[from][slot], self.bounds[from + 1][slot], self.bounds[from + 2][slot]);
+        Aabb::new(corner(0), corner(3))
+    }
+
     /// Which children the ray's (0, tmax) overlaps (a 4-bit mask) and where it enters each.
     #[inline(always)]
     fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, Vec4) {
@@ -147,10 +159,10 @@ impl Bvh4 {
         let pack = |small: &[usize]| {
             let mut sorted = small.to_vec();
             sorted.sort_by_key(|&k| std::cmp::Reverse(count[k]));
-            let mut bins: Vec<(u32, obvhs::aabb::Aabb, Vec<usize>)> = Vec::new();
+            let mut bins: Vec<(u32, Aabb, Vec<usize>)> = Vec::new();
             for k in sorted {
                 let aabb = *nodes2[k].aabb();
-                let fits = |(n, bin, _): &&mut (u32, obvhs::aabb::Aabb, Vec<usize>)| {
+                let fits = |(n, bin, _): &&mut (u32, Aabb, Vec<usize>)| {
                     (*n + count[k]) as usize <= leaf_size && bin.union(&aabb).half_area() <= merge_area * (bin.half_area() + aabb.half_area())
                 };
                 match bins.iter_mut().find(|b| fits(b)) {
@@ -303,20 +315,15 @@ impl Bvh4 {
         if self.root & LEAF != 0 {
             return leaf_range(self.root).1 as f32;
         }
-        let half_area = |node: &Node, slot: usize| {
-            let e = Vec3::new(node.bounds[3][slot] - node.bounds[0][slot], node.bounds[4][slot] - node.bounds[1][slot], node.bounds[5][slot] - node.bounds[2][slot]);
-            e.x * e.y + e.y * e.z + e.z * e.x
-        };
         let root = &self.nodes[self.root as usize];
-        let (lo, hi) = (Vec3::new(root.bounds[0].min_element(), root.bounds[1].min_element(), root.bounds[2].min_element()), Vec3::new(root.bounds[3].max_element(), root.bounds[4].max_element(), root.bounds[5].max_element()));
-        let e = hi - lo;
-        let root_area = (e.x * e.y + e.y * e.z + e.z * e.x).max(f32::MIN_POSITIVE);
+        let root_box = root.slots().map(|slot| root.child_box(slot)).fold(Aabb::empty(), |a, b| a.union(&b));
+        let root_area = root_box.half_area().max(f32::MIN_POSITIVE);
         let (mut cost, mut todo) = (0.0, vec![(self.root, 1.0f32)]);
         while let Some((i, odds)) = todo.pop() {
             cost += odds;
             let node = &self.nodes[i as usize];
-            for slot in (0..4).filter(|&slot| node.child[slot] != EMPTY) {
-                let odds = (half_area(node, slot) / root_area).min(1.0);
+            for slot in node.slots() {
+                let odds = (node.child_box(slot).half_area() / root_area).min(1.0);
                 match node.child[slot] {
                     code if code & LEAF != 0 => cost += odds * leaf_range(code).1 as f32,
                     child => todo.push((child, odds)),
