@@ -6,7 +6,8 @@
 #   bash bench/scaling.sh [SCENE] [SPP] [ROUNDS]      # default: scenes/bench/cornell.toml 16 5
 #   LOBE=/tmp/other/lobe bash bench/scaling.sh        # another build
 #
-# pair = alone / the slower of the pair; threads = alone / (2 × the 2-thread render's time).
+# pair = alone / the slower of the pair; threads = alone / (2 × the 2-thread render's time);
+# busy = the share of the 2-thread render's thread time spent on tiles (lobe's own loss is 1 − busy).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scene=${1:-scenes/bench/cornell.toml} spp=${2:-16} rounds=${3:-5}
@@ -14,8 +15,11 @@ lobe=${LOBE:-target/release/lobe}
 [ -n "${LOBE:-}" ] || cargo build --release --quiet
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
+render() {
+    "$lobe" render "$scene" -o "$out/$1.exr" --threads "$2" --spp "$spp" 2>&1
+}
 seconds() {
-    "$lobe" render "$scene" -o "$out/$1.exr" --threads "$2" --spp "$spp" 2>&1 | grep -o 'in [0-9.]* s' | head -1 | tr -dc '0-9.'
+    render "$@" | grep -o 'in [0-9.]* s' | head -1 | tr -dc '0-9.'
 }
 for _ in $(seq "$rounds"); do
     alone=$(seconds alone 1)
@@ -23,10 +27,12 @@ for _ in $(seq "$rounds"); do
     second=$(seconds second 1)
     wait
     first=$(cat "$out/first")
-    threads=$(seconds threads 2)
-    echo "$alone $first $second $threads" | awk '{
+    line=$(render threads 2)
+    threads=$(echo "$line" | grep -o 'in [0-9.]* s' | head -1 | tr -dc '0-9.')
+    busy=$(echo "$line" | grep -o '[0-9.]* % busy' | head -1 | tr -dc '0-9.')
+    echo "$alone $first $second $threads $busy" | awk '{
         slower = $2 > $3 ? $2 : $3
-        printf "1 thread alone %6.2f s | two at once %6.2f %6.2f s: pair %5.1f %% | 2 threads %6.2f s: threads %5.1f %%\n",
-            $1, $2, $3, 100 * $1 / slower, $4, 100 * $1 / (2 * $4)
+        printf "1 thread alone %6.2f s | two at once %6.2f %6.2f s: pair %5.1f %% | 2 threads %6.2f s: threads %5.1f %%, busy %5.1f %%\n",
+            $1, $2, $3, 100 * $1 / slower, $4, 100 * $1 / (2 * $4), $5
     }'
 done

@@ -237,13 +237,15 @@ pub struct PathRate {
     pub seconds: f64,
     pub samples_per_second: f64,
     pub rays_per_second: f64,
+    /// `render::Rendered::busy`: the share of the threads' time spent rendering tiles.
+    pub busy: f64,
 }
 
 pub fn path_trace(scene: &Scene, threads: usize) -> Result<PathRate> {
     let rendered = render::render(scene, Options { threads: Some(threads), ..Options::default() }, &|_| {})?;
     let f = &rendered.film;
     let samples = f.width as f64 * f.height as f64 * f.spp as f64;
-    Ok(PathRate { seconds: rendered.seconds, samples_per_second: samples / rendered.seconds, rays_per_second: f.rays as f64 / rendered.seconds })
+    Ok(PathRate { seconds: rendered.seconds, samples_per_second: samples / rendered.seconds, rays_per_second: f.rays as f64 / rendered.seconds, busy: rendered.busy })
 }
 
 /// Writes `scene`'s geometry as triangles (quads split in two; other analytic shapes left
@@ -328,6 +330,9 @@ pub struct Report {
     pub scaling_seconds_all_threads: f64,
     /// (time on 1 thread / time on all) / threads.
     pub scaling_efficiency: f64,
+    /// The all-threads run's `PathRate::busy`: what scaling lost to threads waiting for work,
+    /// where the rest of its loss is the host's.
+    pub scaling_busy_all_threads: f64,
 }
 
 /// Runs the plan, one scene at a time; `progress` is told what is being measured.
@@ -376,7 +381,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         progress(&format!("{name}: thread scaling"));
         base.push(format!("render.spp={}", plan.scaling_spp));
         let small = Scene::load(&path, &parse_overrides(&base)?)?;
-        let (t1, tn) = scaling_seconds(&small, plan.threads)?;
+        let (t1, tn) = scaling_runs(&small, plan.threads)?;
         let memory_bytes = scene.memory_bytes();
         let (bvh_nodes, packets) = scene.accel.layout();
         reports.push(Report {
@@ -403,8 +408,9 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             variants,
             scaling_spp: plan.scaling_spp,
             scaling_seconds_1_thread: t1,
-            scaling_seconds_all_threads: tn,
-            scaling_efficiency: t1 / tn / plan.threads as f64,
+            scaling_seconds_all_threads: tn.seconds,
+            scaling_efficiency: t1 / tn.seconds / plan.threads as f64,
+            scaling_busy_all_threads: tn.busy,
         });
     }
     Ok(reports)
@@ -413,16 +419,20 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
 /// Runs of each thread count in the scaling measurement.
 const SCALING_REPEATS: u32 = 3;
 
-/// The best render time of `scene` on 1 thread and on `threads`, the two interleaved so that
-/// the machine's drift (up to 1.3× within minutes here) falls on both alike: one run of each
-/// gave one build 86–103 % on the Cornell box and 86–98 % on the bunny.
-fn scaling_seconds(scene: &Scene, threads: usize) -> Result<(f64, f64)> {
-    let (mut t1, mut tn) = (f64::INFINITY, f64::INFINITY);
+/// The best render time of `scene` on 1 thread, and the fastest run on `threads`, the two
+/// interleaved so that the machine's drift (up to 1.3× within minutes here) falls on both
+/// alike: one run of each gave one build 86–103 % on the Cornell box and 86–98 % on the bunny.
+fn scaling_runs(scene: &Scene, threads: usize) -> Result<(f64, PathRate)> {
+    let mut t1 = f64::INFINITY;
+    let mut tn: Option<PathRate> = None;
     for _ in 0..SCALING_REPEATS {
         t1 = t1.min(path_trace(scene, 1)?.seconds);
-        tn = tn.min(path_trace(scene, threads)?.seconds);
+        let run = path_trace(scene, threads)?;
+        if tn.is_none_or(|best| run.seconds < best.seconds) {
+            tn = Some(run);
+        }
     }
-    Ok((t1, tn))
+    Ok((t1, tn.expect("SCALING_REPEATS > 0")))
 }
 
 /// Segment counts of the bumpy spheres of the growth sweep: ~1k, 10k, 100k, 1M and 2M

@@ -332,6 +332,8 @@ fn render(args: RenderArgs) -> Result<()> {
         "samples_per_second": samples / rendered.seconds,
         "rays": film.rays,
         "rays_per_second": film.rays as f64 / rendered.seconds,
+        "threads": rendered.threads,
+        "busy": rendered.busy,
         "primitives": scene.accel.primitive_count(),
         "triangles": scene.triangles,
         "memory_bytes": scene.memory_bytes(),
@@ -343,13 +345,15 @@ fn render(args: RenderArgs) -> Result<()> {
         })?;
     }
     eprintln!(
-        "{}×{} at {} spp in {:.2} s: {:.2} M samples/s, {:.2} Mrays/s; BVH {:.3} s over {} primitives ({} triangles); {:.1} MiB; {} non-finite samples dropped; wrote {}",
+        "{}×{} at {} spp in {:.2} s: {:.2} M samples/s, {:.2} Mrays/s; {} threads {:.1} % busy; BVH {:.3} s over {} primitives ({} triangles); {:.1} MiB; {} non-finite samples dropped; wrote {}",
         film.width,
         film.height,
         film.spp,
         rendered.seconds,
         samples / rendered.seconds / 1e6,
         film.rays as f64 / rendered.seconds / 1e6,
+        rendered.threads,
+        100.0 * rendered.busy,
         scene.accel.build_seconds,
         scene.accel.primitive_count(),
         scene.triangles,
@@ -532,15 +536,15 @@ fn bench(args: BenchArgs) -> Result<()> {
         out!("{}", serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "scenes": reports }))?);
         return Ok(());
     }
-    out!("{threads} threads; rays in Mrays/s (\"1 thread\": the incoherent ones; \"floor\": ns a ray costs before traversal, 1 thread); path tracing in M samples/s at each scene's own size and spp");
+    out!("{threads} threads; rays in Mrays/s (\"1 thread\": the incoherent ones; \"floor\": ns a ray costs before traversal, 1 thread); path tracing in M samples/s at each scene's own size and spp; \"busy\": the share of the all-threads scaling run's thread time spent rendering tiles");
     out!(
-        "{:<8} {:>9} {:>8} {:>8} {:>8} {:>9} {:>10} {:>8} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8}",
-        "scene", "triangles", "B/tri", "build1 s", "buildN s", "coherent", "incoherent", "1 thread", "floor ns", "shadow", "lambert", "glossy", "lambert s", "scaling"
+        "{:<8} {:>9} {:>8} {:>8} {:>8} {:>9} {:>10} {:>8} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7}",
+        "scene", "triangles", "B/tri", "build1 s", "buildN s", "coherent", "incoherent", "1 thread", "floor ns", "shadow", "lambert", "glossy", "lambert s", "scaling", "busy"
     );
     for r in &reports {
         let path = |v: usize| r.variants.get(v).map_or(0.0, |v| v.path.samples_per_second / 1e6);
         out!(
-            "{:<8} {:>9} {:>8} {:>8.3} {:>8.3} {:>9.1} {:>10.1} {:>8.1} {:>8.1} {:>7.1} {:>8.2} {:>8.2} {:>8.2} {:>7.1}%",
+            "{:<8} {:>9} {:>8} {:>8.3} {:>8.3} {:>9.1} {:>10.1} {:>8.1} {:>8.1} {:>7.1} {:>8.2} {:>8.2} {:>8.2} {:>7.1}% {:>6.1}%",
             r.scene,
             r.triangles,
             r.bytes_per_triangle.map_or("-".into(), |b| format!("{b:.1}")),
@@ -554,7 +558,8 @@ fn bench(args: BenchArgs) -> Result<()> {
             path(0),
             path(1),
             r.variants.first().map_or(0.0, |v| v.path.seconds),
-            100.0 * r.scaling_efficiency
+            100.0 * r.scaling_efficiency,
+            100.0 * r.scaling_busy_all_threads
         );
     }
     Ok(())

@@ -8,7 +8,7 @@ use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Tile side in pixels: small enough to balance 2 cores on a 64×64 image, large enough
@@ -37,6 +37,11 @@ pub enum Stop {
 pub struct Rendered {
     pub film: Film,
     pub seconds: f64,
+    pub threads: usize,
+    /// The share of the threads' time, while a pass's tiles were being rendered, that went
+    /// into rendering them; the rest they idled for want of a tile. Thread scaling loses this
+    /// on top of what the host's contention takes (`bench/scaling.sh` measures that apart).
+    pub busy: f64,
     pub stopped: Option<Stop>,
 }
 
@@ -102,19 +107,24 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     };
     let mut stopped = None;
     let mut pass = 1;
+    let (tile_nanos, mut pass_seconds) = (AtomicU64::new(0), 0.0);
     while film.spp < s.spp {
         let n = pass.min(s.spp - film.spp);
         let range = film.spp..film.spp + n;
+        let pass_start = Instant::now();
         let finished = pool.install(|| {
             pass_tiles.par_iter_mut().all(|tile| {
                 if stop().is_some() {
                     return false;
                 }
+                let tile_start = Instant::now();
                 render_tile(scene, tile, range.clone());
+                tile_nanos.fetch_add(tile_start.elapsed().as_nanos() as u64, Ordering::Relaxed);
                 progress((tile.width * tile.height * n) as u64);
                 true
             })
         });
+        pass_seconds += pass_start.elapsed().as_secs_f64();
         // A pass cut short is dropped whole: every pixel keeps the same sample count.
         if !finished {
             stopped = stop();
@@ -129,5 +139,7 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
             }
         }
     }
-    Ok(Rendered { film, seconds: start.elapsed().as_secs_f64(), stopped })
+    let threads = pool.current_num_threads();
+    let busy = if pass_seconds > 0.0 { tile_nanos.into_inner() as f64 * 1e-9 / (threads as f64 * pass_seconds) } else { 1.0 };
+    Ok(Rendered { film, seconds: start.elapsed().as_secs_f64(), threads, busy, stopped })
 }

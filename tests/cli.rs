@@ -103,7 +103,7 @@ fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
     let dir = scratch("render");
     std::fs::write(dir.join("s.toml"), SCENE).unwrap();
     let p = |n: &str| dir.join(n).to_str().unwrap().to_owned();
-    let o = lobe(&["render", &p("s.toml"), "-o", &p("out.exr"), "--png", &p("out.png"), "--stats", &p("stats.json"), "--layers", "variance,albedo,normal,depth", "--spp", "6", "-D", "film.width=20"]);
+    let o = lobe(&["render", &p("s.toml"), "-o", &p("out.exr"), "--png", &p("out.png"), "--stats", &p("stats.json"), "--layers", "variance,albedo,normal,depth", "--spp", "6", "--threads", "2", "-D", "film.width=20"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("20×16 at 6 spp"), "{}", stderr(&o));
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).unwrap()).unwrap();
@@ -111,9 +111,13 @@ fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
     keys.sort();
     assert_eq!(
         keys,
-        ["build_seconds", "height", "memory_bytes", "nonfinite_samples", "primitives", "rays", "rays_per_second", "render_seconds", "samples_per_second", "spp", "triangles", "width"]
+        ["build_seconds", "busy", "height", "memory_bytes", "nonfinite_samples", "primitives", "rays", "rays_per_second", "render_seconds", "samples_per_second", "spp", "threads", "triangles", "width"]
     );
     assert_eq!((stats["width"].as_u64(), stats["spp"].as_u64(), stats["nonfinite_samples"].as_u64()), (Some(20), Some(6), Some(0)));
+    // A share of the threads' time, which no clock's granularity may push past 1.
+    assert_eq!(stats["threads"].as_u64(), Some(2));
+    let busy = stats["busy"].as_f64().unwrap();
+    assert!(busy > 0.0 && busy <= 1.0, "busy {busy}");
     let image = exr::prelude::read_all_flat_layers_from_file(dir.join("out.exr")).unwrap();
     let layer = &image.layer_data[0];
     let names: Vec<String> = layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
@@ -220,6 +224,8 @@ fn bench_reports_every_figure_and_dumps_rays() {
         assert!(variant["path"]["samples_per_second"].as_f64().unwrap() > 0.0);
     }
     assert!(r["scaling_efficiency"].as_f64().unwrap() > 0.0);
+    let busy = r["scaling_busy_all_threads"].as_f64().unwrap();
+    assert!(busy > 0.0 && busy <= 1.0, "busy {busy}");
     let size = |f: &str| std::fs::metadata(dump.join(f)).unwrap().len();
     assert_eq!(size("cornell.triangles.f32"), 32 * 9 * 4);
     assert_eq!(size("cornell.rays.f32"), r["incoherent"]["rays"].as_u64().unwrap() * 7 * 4);
