@@ -113,7 +113,11 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
         let range = film.spp..film.spp + n;
         let pass_start = Instant::now();
         let finished = pool.install(|| {
-            pass_tiles.par_iter_mut().all(|tile| {
+            // One tile a job: rayon's adaptive split stops at a few pieces per thread, and a
+            // piece being rendered cannot be stolen from, so a thread that ended its share early
+            // idled while the other rendered the rest of its (3–9 % of a 2-thread Cornell box
+            // render's CPU time, against 0.7 % one tile a job).
+            pass_tiles.par_iter_mut().with_max_len(1).all(|tile| {
                 if stop().is_some() {
                     return false;
                 }
