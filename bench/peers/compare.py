@@ -187,8 +187,11 @@ def report(results):
               f"{m['mrays_per_second_net']:>10.2f} "
               f"{inc['mrays_per_second'] / m['mrays_per_second_net']:>5.2f}-{inc['mrays_per_second'] / m['mrays_per_second_1_thread']:<5.2f} "
               f"{inc['hits']:>8}/{m['hits']:<8}")
-    print("lobe's thread scaling (lobe bench: best of 3 interleaved renders on 1 thread and on all): "
-          + ", ".join(f"{e['scene']} {100 * e['lobe_bench']['scaling_efficiency']:.1f} %" for e in results["scenes"]))
+    print("lobe's thread scaling (lobe bench: best of 3 interleaved renders on 1 thread and on all; "
+          "in brackets the all-thread render's busy share, its threads' time spent rendering tiles): "
+          + ", ".join(f"{e['scene']} {100 * e['lobe_bench']['scaling_efficiency']:.1f} %"
+                      + (f" ({100 * e['lobe_bench']['scaling_busy_all_threads']:.1f} %)" if 'scaling_busy_all_threads' in e['lobe_bench'] else "")
+                      for e in results["scenes"]))
 
 
 def cli(main, report, results):
