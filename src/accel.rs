@@ -70,8 +70,11 @@ impl BoxRay {
         let d = Vec3A::from(d);
         let r = Vec3A::ONE / d;
         let inv = Vec3A::select(r.is_finite_mask(), r, Vec3A::splat(f32::MAX).copysign(d)).to_array();
-        let near: [usize; 3] = std::array::from_fn(|axis| if inv[axis] < 0.0 { axis + 3 } else { axis });
-        BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.map(Vec4::splat), near, far: near.map(|i| (i + 3) % 6) }
+        // The sign bits pick lower or upper bounds per axis, without a branch or a modulo.
+        let negative = Vec3A::from(inv).cmplt(Vec3A::ZERO).bitmask() as usize;
+        let (ux, uy, uz) = (3 * (negative & 1), 3 * (negative >> 1 & 1), 3 * (negative >> 2 & 1));
+        let (near, far) = ([ux, 1 + uy, 2 + uz], [3 - ux, 4 - uy, 5 - uz]);
+        BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.map(Vec4::splat), near, far }
     }
 }
 
@@ -242,11 +245,11 @@ impl Bvh4 {
         // Entries are written before they are read (`top` counts them), so the stack need not
         // be cleared: zeroing it cost ~1 % of a render.
         let mut fixed = [MaybeUninit::<(u32, f32)>::uninit(); STACK];
-        let mut heap = Vec::new();
+        let mut heap;
         let stack: &mut [MaybeUninit<(u32, f32)>] = if self.stack_needed <= STACK {
             &mut fixed
         } else {
-            heap.resize(self.stack_needed, MaybeUninit::uninit());
+            heap = heap_stack(self.stack_needed);
             &mut heap
         };
         let mut top = 0;
@@ -336,6 +339,15 @@ impl Bvh4 {
     fn memory_bytes(&self) -> usize {
         std::mem::size_of_val(self.nodes.as_slice())
     }
+}
+
+/// A traversal stack of `n` entries for a tree deeper than the fixed one holds; out of line, so
+/// that the common path does not carry a vector's set-up and drop (16 instructions a ray of the
+/// ~430 a ray rejected at the root costs).
+#[cold]
+#[inline(never)]
+fn heap_stack(n: usize) -> Vec<MaybeUninit<(u32, f32)>> {
+    vec![MaybeUninit::uninit(); n]
 }
 
 /// Whether a ray's origin and direction are finite. The box test's min and max pass a NaN as
