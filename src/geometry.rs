@@ -158,15 +158,17 @@ pub struct Ray {
 impl Ray {
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> Self {
+        // (kx, ky, kz) from a table by kz and the sign of d[kz] (kx and ky swapped when it is
+        // negative, to keep the winding): no modulo, swap or branch on the sign, and the
+        // direction's components read from an array (1.6 % of a bunny render's instructions).
+        const AXES: [[u8; 3]; 6] = [[1, 2, 0], [2, 1, 0], [2, 0, 1], [0, 2, 1], [0, 1, 2], [1, 0, 2]];
         let kz = d.abs().max_position();
-        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
-        let negative = d[kz] < 0.0;
-        if negative {
-            std::mem::swap(&mut kx, &mut ky);
-        }
+        let v = d.to_array();
+        let axes = AXES[2 * kz + usize::from(v[kz] < 0.0)];
+        let [kx, ky, kz] = axes.map(usize::from);
         // One vector division for the three, each lane rounded as a scalar one.
-        let shear = Vec3A::new(d[kx], d[ky], 1.0) / Vec3A::splat(d[kz]);
-        Ray { o: o.into(), d: d.into(), shear, axes: [kx as u8, ky as u8, kz as u8] }
+        let shear = Vec3A::new(v[kx], v[ky], 1.0) / Vec3A::splat(v[kz]);
+        Ray { o: o.into(), d: d.into(), shear, axes }
     }
 }
 
