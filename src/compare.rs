@@ -104,10 +104,10 @@ pub fn compare(a: &Image, b: &Image, noise: Option<Noise>) -> Result<Comparison,
     if (a.width, a.height) != (b.width, b.height) {
         return Err(format!("the images differ in size: {}×{} against {}×{}", a.width, a.height, b.width, b.height));
     }
-    if let Some(n) = noise {
-        if n.reference_variance.len() != b.rgb.len() || n.test_variance.is_some_and(|v| v.len() != a.rgb.len()) {
-            return Err("a variance image differs in size from the images".into());
-        }
+    if let Some(n) = noise
+        && (n.reference_variance.len() != b.rgb.len() || n.test_variance.is_some_and(|v| v.len() != a.rgb.len()))
+    {
+        return Err("a variance image differs in size from the images".into());
     }
     let n = a.rgb.len() as f64;
     let (mut sum_a, mut sum_b, mut se, mut rel, mut max_error) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0f64);

@@ -98,7 +98,7 @@ pub fn write_csv(path: &Path, points: &[Point]) -> Result<()> {
 }
 
 /// The efficiency of each curve (strategy, or strategy and sampler) at its largest sample count.
-pub fn final_efficiency<'a>(points: &'a [Point]) -> Vec<(&'a str, f64)> {
+pub fn final_efficiency(points: &[Point]) -> Vec<(&str, f64)> {
     let mut out: Vec<(&str, f64)> = Vec::new();
     for p in points {
         match out.iter_mut().find(|(s, _)| *s == p.label) {

@@ -89,16 +89,16 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
-        if let Some(ls) = lights.sample(hit.p, sampler.get2()) {
-            if ls.wi.dot(sp.ng) > 0.0 {
-                let wi = sp.frame.to_local(ls.wi);
-                let e = sp.material.eval(wo, wi, settings.sampling);
-                if e.f != Vec3::ZERO {
-                    out.rays += 1;
-                    let (so, sd, tmax) = ls.shadow_ray(&hit);
-                    if !scene.accel.occluded(so, sd, tmax) {
-                        l += beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
-                    }
+        if let Some(ls) = lights.sample(hit.p, sampler.get2())
+            && ls.wi.dot(sp.ng) > 0.0
+        {
+            let wi = sp.frame.to_local(ls.wi);
+            let e = sp.material.eval(wo, wi, settings.sampling);
+            if e.f != Vec3::ZERO {
+                out.rays += 1;
+                let (so, sd, tmax) = ls.shadow_ray(&hit);
+                if !scene.accel.occluded(so, sd, tmax) {
+                    l += beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
                 }
             }
         }

@@ -7,6 +7,10 @@
 //! furnace test compares against, [`plot`], a picture of a lobe, and [`bench`],
 //! the measurements behind `lobe bench`.
 
+// Input checks are written `!(x > 0.0)` on purpose: a NaN fails them, where `x <= 0.0` would
+// let it through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod accel;
 pub mod albedo;
 pub mod bench;

@@ -136,11 +136,11 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
         }
         pool.install(|| film.add_pass(&pass_tiles, n));
         pass = (2 * pass).min(MAX_PASS);
-        if film.spp < s.spp {
-            if let Some(reason) = stop() {
-                stopped = Some(reason);
-                break;
-            }
+        if film.spp < s.spp
+            && let Some(reason) = stop()
+        {
+            stopped = Some(reason);
+            break;
         }
     }
     let threads = pool.current_num_threads();

@@ -89,9 +89,12 @@ impl Sampler {
     /// instead is a trap: streams started from one state differ by a small increment, so their
     /// first outputs are nearly equal — every sample of a pixel then landed on almost the same
     /// film position, which the furnace test caught at the sphere's silhouette.)
+    // Inline across codegen units: where the partition put it apart from the render loop, the
+    // call cost 0.7 % of a render's instructions.
+    #[inline]
     pub fn new(kind: SamplerKind, seed: u64, pixel: u64, sample: u64, count: u32) -> Self {
         let state = splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample)));
-        let rng = Pcg32::new(state, 0xa02b_dbf7_bb3c_0a7);
+        let rng = Pcg32::new(state, 0x0a02_bdbf_7bb3_c0a7);
         let pixel_hash = splitmix64(seed ^ splitmix64(pixel));
         let count = count.clamp(1, MULTIJITTER_CELLS);
         // Kensler's grid for a square pixel has ⌊√count⌋ columns; a power of two instead makes

@@ -264,7 +264,7 @@ fn ctrl_c_writes_the_image_so_far() {
     let image = lobe::output::read_image(&dir.join("out.exr")).unwrap();
     let spp = image.spp.unwrap();
     // Passes are 1, 2, 4, 8, then 16 samples: the count is a pass boundary.
-    assert!(spp >= 15 && spp < 100000 && (spp - 15) % 16 == 0, "{spp}");
+    assert!((15..100000).contains(&spp) && (spp - 15).is_multiple_of(16), "{spp}");
     assert!(stderr.contains(&format!("interrupted at {spp} of")), "{stderr}");
 }
 

@@ -36,10 +36,10 @@ fn check_mtl_colours(obj: &Path) -> Result<()> {
             let Ok(bytes) = std::fs::read(&mtl) else { continue };
             for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
                 let mut words = l.split_whitespace();
-                if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
-                    if words.count() < 3 {
-                        bail!("{}:{}: {key} needs three numbers (r g b)", mtl.display(), n + 1);
-                    }
+                if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+                    && words.count() < 3
+                {
+                    bail!("{}:{}: {key} needs three numbers (r g b)", mtl.display(), n + 1);
                 }
             }
         }
@@ -75,7 +75,10 @@ fn available_memory() -> Option<u64> {
     Some(kib * 1024)
 }
 
-fn read(path: &Path) -> Result<(Vec<tobj::Model>, Result<Vec<tobj::Material>, tobj::LoadError>)> {
+/// tobj's models, and its materials or why the MTL could not be read.
+type Loaded = (Vec<tobj::Model>, Result<Vec<tobj::Material>, tobj::LoadError>);
+
+fn read(path: &Path) -> Result<Loaded> {
     if !path.is_file() {
         bail!("{}: no such mesh file", path.display());
     }
@@ -83,7 +86,7 @@ fn read(path: &Path) -> Result<(Vec<tobj::Model>, Result<Vec<tobj::Material>, to
         check_fits(path, meta.len(), available)?;
     }
     check_mtl_colours(path)?;
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true, ..Default::default() };
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     // A last guard for inputs that make tobj itself panic: an error, never a crash.
     let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &options))
         .map_err(|_| anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display()))?;
@@ -116,10 +119,10 @@ fn mtl_material(m: &tobj::Material, mtl: &str) -> Result<(Material, Option<Vec3>
     };
     let emission = m.unknown_param.get("Ke").map(|v| parse_rgb(v).ok_or_else(|| anyhow!("{} = {v}: expected three numbers", key("Ke")))).transpose()?;
     let emission = emission.or(rgb(m.emissive)).filter(|e| *e != Vec3::ZERO);
-    if let Some(e) = emission {
-        if !e.is_finite() || e.min_element() < 0.0 {
-            bail!("{} = {e}: expected finite radiance >= 0", key("Ke"));
-        }
+    if let Some(e) = emission
+        && (!e.is_finite() || e.min_element() < 0.0)
+    {
+        bail!("{} = {e}: expected finite radiance >= 0", key("Ke"));
     }
     let rotation = param("anisor")?.map(|t| t * 360.0);
     Ok((material, emission, rotation))
@@ -184,7 +187,7 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
             }
         }
         let mut normals: Vec<Vec3> = mesh.normals.chunks_exact(3).map(|n| (q * Vec3::new(n[0], n[1], n[2])).normalize_or_zero()).collect();
-        if normals.len() != positions.len() || normals.iter().any(|n| *n == Vec3::ZERO) {
+        if normals.len() != positions.len() || normals.contains(&Vec3::ZERO) {
             normals.clear(); // flat shading
         }
         let uvs: Vec<Vec2> = mesh.texcoords.chunks_exact(2).map(|u| Vec2::new(u[0], u[1])).collect();
