@@ -18,8 +18,12 @@ trap 'rm -rf "$out"' EXIT
 render() {
     "$lobe" render "$scene" -o "$out/$1.exr" --threads "$2" --spp "$spp" 2>&1
 }
+# The render time in a render's summary line, read from standard input.
+seconds_in() {
+    grep -o 'in [0-9.]* s' | head -1 | tr -dc '0-9.'
+}
 seconds() {
-    render "$@" | grep -o 'in [0-9.]* s' | head -1 | tr -dc '0-9.'
+    render "$@" | seconds_in
 }
 for _ in $(seq "$rounds"); do
     alone=$(seconds alone 1)
@@ -28,7 +32,7 @@ for _ in $(seq "$rounds"); do
     wait
     first=$(cat "$out/first")
     line=$(render threads 2)
-    threads=$(echo "$line" | grep -o 'in [0-9.]* s' | head -1 | tr -dc '0-9.')
+    threads=$(echo "$line" | seconds_in)
     busy=$(echo "$line" | grep -o '[0-9.]* % busy' | head -1 | tr -dc '0-9.')
     echo "$alone $first $second $threads $busy" | awk '{
         slower = $2 > $3 ? $2 : $3

@@ -69,12 +69,12 @@ impl BoxRay {
         // One vector division for the three, each lane as the scalar one would round it.
         let d = Vec3A::from(d);
         let r = Vec3A::ONE / d;
-        let inv = Vec3A::select(r.is_finite_mask(), r, Vec3A::splat(f32::MAX).copysign(d)).to_array();
+        let inv = Vec3A::select(r.is_finite_mask(), r, Vec3A::splat(f32::MAX).copysign(d));
         // The sign bits pick lower or upper bounds per axis, without a branch or a modulo.
-        let negative = Vec3A::from(inv).cmplt(Vec3A::ZERO).bitmask() as usize;
+        let negative = inv.cmplt(Vec3A::ZERO).bitmask() as usize;
         let (ux, uy, uz) = (3 * (negative & 1), 3 * (negative >> 1 & 1), 3 * (negative >> 2 & 1));
         let (near, far) = ([ux, 1 + uy, 2 + uz], [3 - ux, 4 - uy, 5 - uz]);
-        BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.map(Vec4::splat), near, far }
+        BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.to_array().map(Vec4::splat), near, far }
     }
 }
 
