@@ -342,8 +342,8 @@ impl Bvh4 {
 }
 
 /// A traversal stack of `n` entries for a tree deeper than the fixed one holds; out of line, so
-/// that the common path does not carry a vector's set-up and drop (16 instructions a ray of the
-/// ~430 a ray rejected at the root costs).
+/// that the common path does not carry a vector's set-up and drop (0.5 % of a bunny render's
+/// instructions).
 #[cold]
 #[inline(never)]
 fn heap_stack(n: usize) -> Vec<MaybeUninit<(u32, f32)>> {
