@@ -205,9 +205,8 @@ pub fn trace_rays(accel: &Accel, rays: &[Ray], shadow: bool, threads: usize, rep
     for _ in 0..repeats {
         let start = Instant::now();
         hits = pool.install(|| {
-            // One chunk a job, as render.rs splits its tiles: in bigger pieces, a thread that
-            // ended its own waited on the other's (2-thread batches' threads busy 87–99.9 % of
-            // the time, against 97–99.8 % so).
+            // One chunk a job, as render.rs splits its tiles and for its reason: in bigger pieces,
+            // a thread that ended its own waited on the other's.
             rays.par_chunks(4096)
                 .with_max_len(1)
                 .map(|chunk| {
