@@ -69,12 +69,15 @@ pub struct Sampler {
     pixel_hash: u64,
     /// The sample index bit-reversed, for the Sobol sampler.
     index_reversed: u32,
-    /// The multijitter pattern: its strata in 1D (the sample count); in 2D its m = 2^log2_m
-    /// columns and n rows (m·n ≥ count) and 1/(m·n); this sample's place in each (the index
-    /// modulo their size).
-    count: u32,
+    /// The multijitter pattern: its strata in 1D (the sample count); in 2D its cells, m =
+    /// 2^log2_m columns by n rows (m·n ≥ count), each side the fine grid's permutation
+    /// within a cell; 1/(m·n); this sample's place in the strata and the cells (the index
+    /// modulo their number).
+    strata: Domain,
+    cells: Domain,
+    columns: Domain,
+    rows: Domain,
     log2_m: u32,
-    n: u32,
     inv_cells: f32,
     in_count: u32,
     in_grid: u32,
@@ -89,9 +92,10 @@ impl Sampler {
     /// instead is a trap: streams started from one state differ by a small increment, so their
     /// first outputs are nearly equal — every sample of a pixel then landed on almost the same
     /// film position, which the furnace test caught at the sphere's silhouette.)
-    // Inline across codegen units: where the partition put it apart from the render loop, the
-    // call cost 0.7 % of a render's instructions.
-    #[inline]
+    // Always inline: where the codegen partition put it apart from the render loop, the call
+    // cost 0.7 % of a render's instructions, and `#[inline]` alone did not keep it there once
+    // it set up the permutations' domains.
+    #[inline(always)]
     pub fn new(kind: SamplerKind, seed: u64, pixel: u64, sample: u64, count: u32) -> Self {
         let state = splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample)));
         let rng = Pcg32::new(state, 0x0a02_bdbf_7bb3_c0a7);
@@ -111,7 +115,21 @@ impl Sampler {
         let inv_cells = 1.0 / cells as f32;
         // Bit reversal is some twenty instructions without a native one: only Sobol needs it.
         let index_reversed = if kind == SamplerKind::Sobol { sample.reverse_bits() } else { 0 };
-        Sampler { kind, rng, pixel_hash, index_reversed, count, log2_m, n, inv_cells, in_count, in_grid, dimension: 0 }
+        Sampler {
+            kind,
+            rng,
+            pixel_hash,
+            index_reversed,
+            strata: Domain::new(count),
+            cells: Domain::new(cells),
+            columns: Domain::new(1 << log2_m),
+            rows: Domain::new(n),
+            log2_m,
+            inv_cells,
+            in_count,
+            in_grid,
+            dimension: 0,
+        }
     }
 
     #[inline]
@@ -122,8 +140,8 @@ impl Sampler {
         let [shuffle, sx, _] = self.next_seeds();
         if self.kind == SamplerKind::Multijitter {
             // One sample in each of `count` strata.
-            let stratum = kensler_permute(self.in_count, self.count, shuffle);
-            return ((stratum as f32 + self.rng.random::<f32>()) / self.count as f32).min(ONE_MINUS_EPSILON);
+            let stratum = self.strata.kensler_permute(self.in_count, shuffle);
+            return ((stratum as f32 + self.rng.random::<f32>()) / self.strata.len as f32).min(ONE_MINUS_EPSILON);
         }
         to_unit(laine_karras(self.shuffled_index(shuffle), sx).reverse_bits())
     }
@@ -153,11 +171,11 @@ impl Sampler {
     /// then jitter, from PCG (Mitsuba's too), which is cheaper than Kensler's hash of the index.
     #[inline]
     fn multijitter(&mut self, shuffle: u32, sx: u32, sy: u32) -> Vec2 {
-        let (m, n) = (1 << self.log2_m, self.n);
-        let cell = kensler_permute(self.in_grid, n << self.log2_m, shuffle);
+        let (m, n) = (self.columns.len, self.rows.len);
+        let cell = self.cells.kensler_permute(self.in_grid, shuffle);
         let (col, row) = (cell & (m - 1), cell >> self.log2_m);
-        let fine_x = fine_permute(row, n, sx);
-        let fine_y = fine_permute(col, m, sy);
+        let fine_x = self.rows.fine_permute(row, sx);
+        let fine_y = self.columns.fine_permute(col, sy);
         let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());
         // (col + (fine_x + jx) / n) / m, and likewise y, over the m·n fine columns and rows.
         let x = ((col * n + fine_x) as f32 + jx) * self.inv_cells;
@@ -181,61 +199,82 @@ impl Sampler {
     }
 }
 
-/// Kensler's hashed permutation of 0..len (len ≥ 1), keyed by `seed`: a bijection on the next
-/// power of two, repeated (cycle walking) until the value falls below len, then rotated.
-#[inline]
-fn kensler_permute(mut i: u32, len: u32, seed: u32) -> u32 {
-    let w = u32::MAX.checked_shr((len - 1).leading_zeros()).unwrap_or(0);
-    loop {
-        i ^= seed;
-        i = i.wrapping_mul(0xe170_893d);
-        i ^= seed >> 16;
-        i ^= (i & w) >> 4;
-        i ^= seed >> 8;
-        i = i.wrapping_mul(0x0929_eb3f);
-        i ^= seed >> 23;
-        i ^= (i & w) >> 1;
-        i = i.wrapping_mul(1 | seed >> 27);
-        i = i.wrapping_mul(0x6935_fa69);
-        i ^= (i & w) >> 11;
-        i = i.wrapping_mul(0x74dc_b303);
-        i ^= (i & w) >> 2;
-        i = i.wrapping_mul(0x9e50_1cc3);
-        i ^= (i & w) >> 2;
-        i = i.wrapping_mul(0xc860_a3df);
-        i &= w;
-        i ^= i >> 5;
-        if i < len {
-            // Rotated by a number in 0..len drawn from the seed by a multiply and shift
-            // (Lemire's reduction) where Kensler takes (i + seed) mod len: no division.
-            let r = ((seed as u64 * len as u64) >> 32) as u32;
-            return if i + r >= len { i + r - len } else { i + r };
-        }
-    }
+/// A length the hashed permutations below take, with what they need of it worked out once a
+/// sample instead of at every call: the mask of its bits and, for a power of two, half their
+/// number.
+#[derive(Clone, Copy, Debug)]
+struct Domain {
+    len: u32,
+    mask: u32,
+    /// Zero where len is not a power of two.
+    half_bits: u32,
 }
 
-/// A hashed permutation of 0..len for the fine columns and rows, where a power-of-two len is
-/// the usual case: xors with the seed, multiplications by odd numbers and xor-shifts, each a
-/// bijection on the index's bits, in place of Kensler's nine multiplications; other lens take
-/// his. Its two multiplications cost a third of his, and with it the bench scenes' error at
-/// 64 spp fell by 1.5–9 % on seven of eight, rising 0.6 % on the eighth (docs/performance.md's
-/// steps table, by `bash bench/peers/run.sh --equal-error`). The cells' shuffle keeps
-/// Kensler's hash: it pairs one dimension pair's points with another's, and a cheaper hash
-/// there lowered one bench scene's error and raised another's.
-#[inline]
-fn fine_permute(i: u32, len: u32, seed: u32) -> u32 {
-    if !len.is_power_of_two() {
-        return kensler_permute(i, len, seed);
+impl Domain {
+    /// For len ≥ 1.
+    fn new(len: u32) -> Self {
+        let mask = u32::MAX.checked_shr((len - 1).leading_zeros()).unwrap_or(0);
+        // `trailing_zeros` (one instruction) where `mask.count_ones()`, its equal, is fifteen:
+        // baseline x86-64 has no popcount.
+        let half_bits = if len.is_power_of_two() { len.trailing_zeros() / 2 + 1 } else { 0 };
+        Domain { len, mask, half_bits }
     }
-    let w = len - 1;
-    let mut p = (i ^ seed) & w;
-    p = p.wrapping_mul(seed >> 16 | 1) & w;
-    // Half the index's bits, from `trailing_zeros` (one instruction) where `w.count_ones()`,
-    // its equal, is fifteen: baseline x86-64 has no popcount.
-    p ^= p >> (len.trailing_zeros() / 2 + 1);
-    p = (p.wrapping_mul(0x2c1b_3c6d) ^ (seed >> 8)) & w;
-    p ^= p >> 1;
-    p.wrapping_mul(0x297a_2d39) & w
+
+    /// Kensler's hashed permutation of 0..len, keyed by `seed`: a bijection on the next power
+    /// of two, repeated (cycle walking) until the value falls below len, then rotated.
+    #[inline]
+    fn kensler_permute(&self, mut i: u32, seed: u32) -> u32 {
+        let (len, w) = (self.len, self.mask);
+        loop {
+            i ^= seed;
+            i = i.wrapping_mul(0xe170_893d);
+            i ^= seed >> 16;
+            i ^= (i & w) >> 4;
+            i ^= seed >> 8;
+            i = i.wrapping_mul(0x0929_eb3f);
+            i ^= seed >> 23;
+            i ^= (i & w) >> 1;
+            i = i.wrapping_mul(1 | seed >> 27);
+            i = i.wrapping_mul(0x6935_fa69);
+            i ^= (i & w) >> 11;
+            i = i.wrapping_mul(0x74dc_b303);
+            i ^= (i & w) >> 2;
+            i = i.wrapping_mul(0x9e50_1cc3);
+            i ^= (i & w) >> 2;
+            i = i.wrapping_mul(0xc860_a3df);
+            i &= w;
+            i ^= i >> 5;
+            if i < len {
+                // Rotated by a number in 0..len drawn from the seed by a multiply and shift
+                // (Lemire's reduction) where Kensler takes (i + seed) mod len: no division.
+                let r = ((seed as u64 * len as u64) >> 32) as u32;
+                return if i + r >= len { i + r - len } else { i + r };
+            }
+        }
+    }
+
+    /// A hashed permutation of 0..len for the fine columns and rows, where a power-of-two len
+    /// is the usual case: xors with the seed, multiplications by odd numbers and xor-shifts,
+    /// each a bijection on the index's bits, in place of Kensler's nine multiplications; other
+    /// lens take his. Its two multiplications cost a third of his, and with it the bench
+    /// scenes' error at 64 spp fell by 1.5–9 % on seven of eight, rising 0.6 % on the eighth
+    /// (docs/performance.md's steps table, by `bash bench/peers/run.sh --equal-error`). The
+    /// cells' shuffle keeps Kensler's hash: it pairs one dimension pair's points with
+    /// another's, and a cheaper hash there lowered one bench scene's error and raised
+    /// another's.
+    #[inline]
+    fn fine_permute(&self, i: u32, seed: u32) -> u32 {
+        if self.half_bits == 0 {
+            return self.kensler_permute(i, seed);
+        }
+        let w = self.mask;
+        let mut p = (i ^ seed) & w;
+        p = p.wrapping_mul(seed >> 16 | 1) & w;
+        p ^= p >> self.half_bits;
+        p = (p.wrapping_mul(0x2c1b_3c6d) ^ (seed >> 8)) & w;
+        p ^= p >> 1;
+        p.wrapping_mul(0x297a_2d39) & w
+    }
 }
 
 pub(crate) fn splitmix64(mut x: u64) -> u64 {
@@ -387,7 +426,7 @@ mod tests {
     #[test]
     fn kensler_permute_is_a_permutation() {
         for len in 1..=300u32 {
-            assert_permutes(kensler_permute, len);
+            assert_permutes(|i, len, seed| Domain::new(len).kensler_permute(i, seed), len);
         }
     }
 
@@ -395,7 +434,7 @@ mod tests {
     #[test]
     fn fine_permute_is_a_permutation() {
         for len in (0..=12).map(|k| 1u32 << k).chain([3, 5, 48, 100]) {
-            assert_permutes(fine_permute, len);
+            assert_permutes(|i, len, seed| Domain::new(len).fine_permute(i, seed), len);
         }
     }
 
