@@ -90,11 +90,75 @@ fn read(path: &Path) -> Result<Loaded> {
     // A last guard for inputs that make tobj itself panic: an error, never a crash.
     let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &options))
         .map_err(|_| anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display()))?;
-    let (models, materials) = loaded.map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
+    let (models, materials) = loaded.map_err(|e| match std::fs::read(path).ok().and_then(|text| locate_error(&text)) {
+        Some((line, expected)) => anyhow!("{}:{line}: {expected} (tobj: {e})", path.display()),
+        None => anyhow!("{}: not a readable OBJ ({e})", path.display()),
+    })?;
     if models.iter().all(|m| m.mesh.indices.is_empty()) {
         bail!("{}: no faces: expected an OBJ with at least one triangle", path.display());
     }
     Ok((models, materials))
+}
+
+/// The line of an OBJ that tobj refused, and what was expected there: tobj names no line. The
+/// first line that breaks what tobj reads — UTF-8 text, a statement's numbers, a face's
+/// vertex references and whether what they refer to exists (counting from 1, or back from −1
+/// at that line) — or none, and the error names no line.
+fn locate_error(text: &[u8]) -> Option<(usize, String)> {
+    let lines: Vec<&[u8]> = text.split(|&b| b == b'\n').collect();
+    let key_count = |key: &str| lines.iter().filter(|l| l.split(u8::is_ascii_whitespace).find(|w| !w.is_empty()) == Some(key.as_bytes())).count();
+    let totals = [key_count("v"), key_count("vt"), key_count("vn")];
+    let mut seen = [0usize; 3];
+    for (n, bytes) in lines.iter().enumerate() {
+        let Ok(line) = std::str::from_utf8(bytes) else { return Some((n + 1, "expected UTF-8 text".into())) };
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let numbers = |k: usize| words.len() > k && words[1..=k].iter().all(|w| w.parse::<f32>().is_ok());
+        let expected = match words.first().copied() {
+            Some("v") if !numbers(3) => Some("expected three numbers: `v x y z`".to_string()),
+            Some("v") => match words[4..] {
+                [] | [_, _, _] => None,
+                [w] if w.parse::<f32>().is_ok_and(|w| w != 0.0) => None,
+                _ => Some("expected `v x y z` and then nothing, a weight w ≠ 0 or a colour r g b".into()),
+            },
+            Some("vt") if !numbers(2) => Some("expected two numbers: `vt u v`".into()),
+            Some("vn") if !numbers(3) => Some("expected three numbers: `vn x y z`".into()),
+            Some("f" | "l") => words[1..].iter().find_map(|w| reference_error(w, seen, totals)),
+            _ => None,
+        };
+        if let Some(expected) = expected {
+            return Some((n + 1, expected));
+        }
+        if let Some(k) = ["v", "vt", "vn"].iter().position(|&key| words.first() == Some(&key)) {
+            seen[k] += 1;
+        }
+    }
+    None
+}
+
+/// What is wrong with one vertex reference of a face (`v`, `v/vt`, `v//vn` or `v/vt/vn`), given
+/// the positions, texture coordinates and normals before it (`seen`) and in the file (`total`).
+/// tobj checks a kind the file has none of only for its syntax.
+fn reference_error(word: &str, seen: [usize; 3], total: [usize; 3]) -> Option<String> {
+    let parts: Vec<&str> = word.split('/').collect();
+    let syntax = || Some(format!("`{word}`: expected vertex references v, v/vt, v//vn or v/vt/vn, each a nonzero integer"));
+    if parts.len() > 3 || parts.iter().any(|p| !p.is_empty() && p.parse::<i64>().is_err()) {
+        return syntax();
+    }
+    for (k, part) in parts.iter().enumerate() {
+        // v//vn has no texture coordinate; a kind the file has none of goes unchecked.
+        if k > 0 && (part.is_empty() || total[k] == 0) {
+            continue;
+        }
+        let i: i64 = part.parse().unwrap_or(0);
+        if i == 0 {
+            return syntax();
+        }
+        let (exists, have) = if i > 0 { (i as usize <= total[k], format!("the file has {}", total[k])) } else { (i.unsigned_abs() as usize <= seen[k], format!("only {} come before this line", seen[k])) };
+        if !exists {
+            return Some(format!("`{word}` refers to {} {i}, but {have}", ["vertex", "texture coordinate", "normal"][k]));
+        }
+    }
+    None
 }
 
 /// The default material of meshes without one: a grey, lightly polished dielectric.
@@ -340,5 +404,51 @@ mod tests {
         assert_eq!(e, "huge.obj: loading it would need about 24.0 GiB (8× its 3.0 GiB), more than the 16.0 GiB available");
         assert!(check_fits(Path::new("ok.obj"), 1 << 30, 16 << 30).is_ok());
         assert!(available_memory().is_none_or(|m| m > 0));
+    }
+
+    /// Every OBJ tobj refuses here has its line found, and none it reads is blamed: the
+    /// locator follows tobj's rules, and this holds it to them.
+    #[test]
+    fn the_line_tobj_refuses_is_named() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        let refused: [(String, usize, &str); 12] = [
+            (format!("{tri}v 0 1\nf 1 2 3\n"), 4, "three numbers"),
+            (format!("{tri}v a b c\n"), 4, "three numbers"),
+            (format!("{tri}v 0 1 0 0\n"), 4, "w ≠ 0"),
+            (format!("{tri}v 0 1 0 1 1\n"), 4, "colour r g b"),
+            (format!("{tri}vt 1\n"), 4, "two numbers"),
+            (format!("{tri}vn 0 0\n"), 4, "three numbers"),
+            (format!("{tri}f 1 2 x\n"), 4, "`x`: expected vertex references"),
+            (format!("{tri}f 1/2/3/4 2 3\n"), 4, "`1/2/3/4`"),
+            (format!("{tri}f 1 2 3\nf 1 2 4\n"), 5, "`4` refers to vertex 4, but the file has 3"),
+            (format!("{tri}f -1 -2 -4\nv 0 0 1\n"), 4, "`-4` refers to vertex -4, but only 3 come before this line"),
+            (format!("{tri}vn 0 0 1\nf 1//1 2//1 3//2\n"), 5, "`3//2` refers to normal 2, but the file has 1"),
+            (format!("{tri}f 1 2 0\n"), 4, "`0`"),
+        ];
+        let tobj_reads = |text: &str| {
+            let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+            tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| Err(tobj::LoadError::OpenFileFailed)).is_ok()
+        };
+        for (text, line, expected) in &refused {
+            assert!(!tobj_reads(text), "{text}");
+            let (at, message) = locate_error(text.as_bytes()).unwrap_or_else(|| panic!("{text}: no line found"));
+            assert_eq!(at, *line, "{text}");
+            assert!(message.contains(expected), "{text}: {message}");
+        }
+        let mut not_utf8 = tri.as_bytes().to_vec();
+        not_utf8.extend(b"f 1 2 3\n# \xff\n");
+        assert_eq!(locate_error(&not_utf8).map(|(at, _)| at), Some(5));
+        // Read by tobj: a forward reference, a kind the file has none of, v//vn, a weight and
+        // relative references, colours.
+        for text in [
+            format!("{tri}f 1 2 4\nv 0 0 1\n"),
+            format!("{tri}f 1/7 2/7 3/7\n"),
+            format!("{tri}vn 0 0 1\nf 1//1 2//1 3//-1\n"),
+            format!("{tri}v 0 0 1 2\nf -1 -2 -3 1\n"),
+            "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n".to_string(),
+        ] {
+            assert!(tobj_reads(&text), "{text}");
+            assert_eq!(locate_error(text.as_bytes()), None, "{text}");
+        }
     }
 }
