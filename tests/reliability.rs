@@ -155,6 +155,13 @@ fn cases() -> Vec<Case> {
             message: "tri.mtl: material `x`: rs = [2, 2, 2]",
             code: 1,
         },
+        Case {
+            scene: GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
+            files: vec![("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()), ("tri.mtl", b"newmtl x\nKd 0.5 0.5 0.5\nNs shiny\n".to_vec())],
+            args: vec![],
+            message: "tri.mtl:3: Ns: expected a number",
+            code: 1,
+        },
         // Environment maps.
         edit("radiance = 0.5", "radiance = 0.5\nmap = \"sky.exr\"", "sky.exr: not a readable RGB EXR"),
         Case {

@@ -3,14 +3,15 @@
 //! MTL keys: `Kd` → rd, `Ks` → rs, `Ns` → nu = nv; the extension keys `Nu` and `Nv` override
 //! either exponent; `anisor` (a fraction of a turn, as in the PBR extension of MTL) rotates the
 //! tangent; a non-zero `Ke` makes the triangles one-sided emitters. A material with `Ks` or `Ns`
-//! is Ashikhmin–Shirley, otherwise Lambert with `Kd`. A missing or unreadable MTL is a warning
-//! and the default material is used.
+//! is Ashikhmin–Shirley, otherwise Lambert with `Kd`. A missing MTL is a warning and the
+//! default material is used; a malformed one is an error naming its line, as a malformed OBJ
+//! is (tobj names no line: `locate_error`, `locate_mtl_error`).
 
 use super::{Builder, Mesh, Shape, TangentRule};
 use crate::brdf::{AshikhminShirley, Lambert, Material};
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{DVec3, Quat, Vec2, Vec3};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub struct Transform {
     pub translate: Vec3,
@@ -24,27 +25,56 @@ impl Transform {
     }
 }
 
+/// The MTL files an OBJ names, as tobj reads its `mtllib` lines (the rest of the line, one
+/// name that may hold spaces), beside the OBJ.
+fn mtl_files(obj: &Path) -> Vec<PathBuf> {
+    let Ok(text) = std::fs::read(obj) else { return Vec::new() };
+    let dir = obj.parent().unwrap_or(Path::new("."));
+    let text = String::from_utf8_lossy(&text);
+    text.lines().filter_map(|l| l.trim_start().strip_prefix("mtllib ").map(|name| dir.join(name.trim()))).collect()
+}
+
 /// tobj 4.0.5 panics on an MTL colour with fewer than three numbers (found by fuzzing);
 /// this check turns that into an error with the line, before tobj reads the file.
 fn check_mtl_colours(obj: &Path) -> Result<()> {
-    let Ok(text) = std::fs::read(obj) else { return Ok(()) };
-    let dir = obj.parent().unwrap_or(Path::new("."));
-    for line in String::from_utf8_lossy(&text).lines() {
-        let Some(name) = line.trim().strip_prefix("mtllib") else { continue };
-        for file in name.split_whitespace() {
-            let mtl = dir.join(file);
-            let Ok(bytes) = std::fs::read(&mtl) else { continue };
-            for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
-                let mut words = l.split_whitespace();
-                if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
-                    && words.count() < 3
-                {
-                    bail!("{}:{}: {key} needs three numbers (r g b)", mtl.display(), n + 1);
-                }
+    for mtl in mtl_files(obj) {
+        let Ok(bytes) = std::fs::read(&mtl) else { continue };
+        for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
+            let mut words = l.split_whitespace();
+            if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+                && words.count() < 3
+            {
+                bail!("{}:{}: {key} needs three numbers (r g b)", mtl.display(), n + 1);
             }
         }
     }
     Ok(())
+}
+
+/// The line of an OBJ's MTL that tobj refused, and what its statement takes: tobj names no
+/// line. It reads an MTL a statement (a line) at a time, each on its own, so the first line
+/// it refuses alone is the one.
+fn locate_mtl_error(obj: &Path) -> Option<(PathBuf, usize, String)> {
+    for mtl in mtl_files(obj) {
+        let Ok(bytes) = std::fs::read(&mtl) else { continue };
+        for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
+            if tobj::load_mtl_buf(&mut &line[..]).is_ok() {
+                continue;
+            }
+            let Some(key) = std::str::from_utf8(line).ok().and_then(|l| l.split_whitespace().next()) else {
+                return Some((mtl, n + 1, "expected UTF-8 text".into()));
+            };
+            let expected = match key {
+                "Ka" | "Kd" | "Ks" | "Ke" => "three numbers (r g b)",
+                "Ns" | "Ni" | "d" => "a number",
+                "illum" => "an illumination model, a whole number",
+                "newmtl" => "a material name",
+                _ => "a texture's file name",
+            };
+            return Some((mtl, n + 1, format!("{key}: expected {expected}")));
+        }
+    }
+    None
 }
 
 /// Peak memory of loading and rendering an OBJ, per byte of it, rounded up: 604 MB for the
@@ -206,14 +236,19 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
     let (models, mtl) = read(path)?;
     let mtl_materials = match mtl {
         Ok(m) => m,
+        // A material from the scene file makes the MTL moot; a missing MTL is a warning, a
+        // malformed one an error.
+        Err(_) if material.is_some() => Vec::new(),
         Err(e) => {
-            if material.is_none() {
-                b.warnings.push(format!("{}: its MTL did not load ({e}); using the default material", path.display()));
+            if let Some((mtl, line, expected)) = locate_mtl_error(path) {
+                bail!("{}:{line}: {expected} (tobj: {e})", mtl.display());
             }
+            b.warnings.push(format!("{}: its MTL did not load ({e}); using the default material", path.display()));
             Vec::new()
         }
     };
-    let mtl_name = path.with_extension("mtl").display().to_string();
+    // The OBJ is read again for its `mtllib` name only where a material's error could need it.
+    let mtl_name = if mtl_materials.is_empty() { String::new() } else { mtl_files(path).first().map_or_else(|| path.with_extension("mtl"), PathBuf::clone).display().to_string() };
     let mut converted = Vec::with_capacity(mtl_materials.len());
     for m in &mtl_materials {
         let (mat, emission, rot) = mtl_material(m, &mtl_name)?;
