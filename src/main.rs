@@ -294,6 +294,10 @@ fn render(args: RenderArgs) -> Result<()> {
     let output = args.output.clone().unwrap_or_else(|| {
         PathBuf::from(args.scene.file_stem().unwrap_or_default()).with_extension("exr")
     });
+    output::check_extension("-o", &output, "exr")?;
+    if let Some(png) = &args.png {
+        output::check_extension("--png", png, "png")?;
+    }
     for path in [Some(&output), args.png.as_ref(), args.stats.as_ref()].into_iter().flatten() {
         output::check_writable(path)?;
     }
@@ -394,6 +398,7 @@ fn watch_for_ctrl_c() -> &'static std::sync::atomic::AtomicBool {
 /// Returns whether the comparison passed.
 fn compare(args: CompareArgs) -> Result<bool> {
     if let Some(diff) = &args.diff {
+        output::check_extension("--diff", diff, "png")?;
         output::check_writable(diff)?;
     }
     let a = output::read_image(&args.a)?;
@@ -635,6 +640,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Brdf(BrdfCommand::Plot { material, theta, phi, output }) => {
+            output::check_extension("-o", &output, "png")?;
             let m = material.material()?;
             let wo = view_direction(theta, phi)?;
             let caption = format!("Ashikhmin–Shirley {}, view θ={theta}° φ={phi}°", material.describe());

@@ -111,10 +111,22 @@ pub fn check_writable(path: &Path) -> Result<()> {
     if !dir.is_dir() {
         anyhow::bail!("cannot write {}: the directory {} does not exist", path.display(), dir.display());
     }
+    if path.is_dir() {
+        anyhow::bail!("cannot write {}: it is a directory; expected a file name", path.display());
+    }
     let probe = temporary_path(path);
     std::fs::File::create(&probe).with_context(|| format!("cannot write {}: {} is not writable", path.display(), dir.display()))?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
+}
+
+/// Fails unless the name `path` gives after `flag` ends in `.{ext}` (any case): the format
+/// written there, which an image viewer would otherwise misread.
+pub fn check_extension(flag: &str, path: &Path, ext: &str) -> Result<()> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext)) {
+        return Ok(());
+    }
+    anyhow::bail!("{flag} {}: expected a file name ending in .{ext}, the format written there", path.display())
 }
 
 /// Reads an EXR's first layer as an [`crate::compare::Image`]: channels R, G, B (required),
@@ -145,4 +157,20 @@ pub fn read_image(path: &Path) -> Result<crate::compare::Image> {
         _ => None,
     };
     Ok(crate::compare::Image { width, height, rgb, variance: rgb_of("variance."), spp })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A directory where a file is to go is refused before the render, not at its end.
+    #[test]
+    fn a_directory_is_not_a_writable_file() {
+        let dir = std::env::temp_dir().join(format!("lobe-output-test-{}.exr", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let e = check_writable(&dir).unwrap_err().to_string();
+        std::fs::remove_dir(&dir).unwrap();
+        assert!(e.contains("it is a directory; expected a file name"), "{e}");
+        assert!(check_writable(&dir).is_ok());
+    }
 }

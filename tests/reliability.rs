@@ -174,6 +174,9 @@ fn cases() -> Vec<Case> {
         // The command line and outputs.
         args(&["-o", "no/such/dir/out.exr"], "the directory no/such/dir does not exist", 1),
         args(&["-o", "/proc/out.exr"], "cannot write /proc/out.exr", 1),
+        args(&["-o", "out.png"], "-o out.png: expected a file name ending in .exr", 1),
+        args(&["--png", "out.exr"], "--png out.exr: expected a file name ending in .png", 1),
+        args(&["-o", "."], "-o .: expected a file name ending in .exr", 1),
         args(&["--stats", "no/such/dir/s.json"], "does not exist", 1),
         args(&["-D", "render.spp"], "-D render.spp: expected key=value", 1),
         args(&["-D", "render.spp=many"], "spp", 1),
@@ -247,6 +250,23 @@ fn degenerate_triangles_and_a_missing_mtl_are_warnings() {
     assert!(stderr.contains("tri.obj: skipped 2 degenerate (zero-area) triangles"), "{stderr}");
     assert!(stderr.contains("tri.obj: its MTL did not load"), "{stderr}");
     assert!(dir.join("out.exr").is_file());
+}
+
+/// A scene in which nothing emits renders, black, with a warning saying why.
+#[test]
+fn a_scene_without_light_is_a_warning() {
+    let dir = scratch("dark");
+    let (lights, environment) = (GOOD.find("[[lights]]").unwrap(), "[environment]\nradiance = 0.5\n");
+    std::fs::write(dir.join("scene.toml"), GOOD[..lights].replacen(environment, "", 1)).unwrap();
+    std::fs::write(dir.join("tri.obj"), TRI).unwrap();
+    let o = lobe(&dir, &["render", "scene.toml", "-o", "out.exr"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("warning: nothing emits light"), "{stderr}");
+    // The scene with its light gives no such warning.
+    std::fs::write(dir.join("scene.toml"), GOOD).unwrap();
+    let o = lobe(&dir, &["render", "scene.toml", "-o", "out.exr"]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("nothing emits"));
 }
 
 /// Ctrl-C stops at a sample boundary, writes the image so far with its sample count in the

@@ -162,7 +162,12 @@ impl Builder {
             position[original as usize] = bvh_index as u32;
         }
         // Only quads and mesh triangles are made emitters.
-        let area = self.emitters.iter().filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance)).collect();
+        let area: Vec<AreaLight> = self.emitters.iter().filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance)).collect();
+        let mut warnings = self.warnings;
+        // Legal, and what a user who forgot the light would get without a word.
+        if area.is_empty() && matches!(environment, None | Some(Environment::Constant(Vec3::ZERO))) {
+            warnings.push("nothing emits light (no [[lights]], no emitting mesh, no environment): the image is black".into());
+        }
         let (lo, hi) = bounds_of(self.primitives.iter().copied());
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
         // A constant environment is left to BRDF sampling, which draws directions toward it as
@@ -183,7 +188,7 @@ impl Builder {
             accel,
             lights,
             triangles,
-            warnings: self.warnings,
+            warnings,
         }
     }
 }
