@@ -69,10 +69,11 @@ pub struct Sampler {
     pixel_hash: u64,
     /// The sample index bit-reversed, for the Sobol sampler.
     index_reversed: u32,
-    /// The multijitter pattern: its strata in 1D (the sample count); in 2D its cells, m =
-    /// 2^log2_m columns by n rows (m·n ≥ count), each side the fine grid's permutation
-    /// within a cell; 1/(m·n); this sample's place in the strata and the cells (the index
-    /// modulo their number).
+    /// The multijitter pattern, by the lengths its permutations take: its strata in 1D (the
+    /// sample count); in 2D its cells, m = 2^log2_m columns by n rows (m·n ≥ count), and the
+    /// n rows and m columns, over which a cell's fine column and fine row are permuted; then
+    /// 1/(m·n), and this sample's place in the strata and the cells (the index modulo their
+    /// number).
     strata: Domain,
     cells: Domain,
     columns: Domain,
