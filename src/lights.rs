@@ -85,8 +85,8 @@ impl Environment {
         }
     }
 
-    /// The mean radiance over the sphere, for picking lights by power.
-    fn mean_radiance(&self) -> Vec3 {
+    /// The mean radiance over the sphere, for picking lights by power (and telling a black one).
+    pub fn mean_radiance(&self) -> Vec3 {
         match self {
             Environment::Constant(l) => *l,
             Environment::Map { width, height, texels, scale, .. } => {

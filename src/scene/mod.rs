@@ -165,8 +165,8 @@ impl Builder {
         let area: Vec<AreaLight> = self.emitters.iter().filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance)).collect();
         let mut warnings = self.warnings;
         // Legal, and what a user who forgot the light would get without a word.
-        if area.is_empty() && matches!(environment, None | Some(Environment::Constant(Vec3::ZERO))) {
-            warnings.push("nothing emits light (no [[lights]], no emitting mesh, no environment): the image is black".into());
+        if area.is_empty() && environment.as_ref().is_none_or(|e| e.mean_radiance() == Vec3::ZERO) {
+            warnings.push("nothing emits light (no [[lights]], no emitting mesh, and no environment or a black one): the image is black".into());
         }
         let (lo, hi) = bounds_of(self.primitives.iter().copied());
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
