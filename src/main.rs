@@ -291,8 +291,12 @@ fn render(args: RenderArgs) -> Result<()> {
     if !args.exposure.is_finite() {
         bail!("--exposure {}: expected a finite number of stops", args.exposure);
     }
+    // `scene.v2.toml` → `scene.v2.exr`: the stem with .exr added, where `with_extension` would
+    // have replaced its `.v2`.
     let output = args.output.clone().unwrap_or_else(|| {
-        PathBuf::from(args.scene.file_stem().unwrap_or_default()).with_extension("exr")
+        let mut name = args.scene.file_stem().unwrap_or_default().to_os_string();
+        name.push(".exr");
+        PathBuf::from(name)
     });
     output::check_extension("-o", &output, "exr")?;
     if let Some(png) = &args.png {

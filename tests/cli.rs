@@ -98,6 +98,17 @@ radius = 1.0
 material = "m"
 "#;
 
+/// Without `-o` the image is the scene's name with .exr, in the current directory, whatever
+/// dots the name holds.
+#[test]
+fn render_names_its_default_output_after_the_scene() {
+    let dir = scratch("default-output");
+    std::fs::write(dir.join("room.v2.toml"), SCENE).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_lobe")).current_dir(&dir).args(["render", "room.v2.toml", "--spp", "1"]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("room.v2.exr").is_file() && !dir.join("room.exr").exists());
+}
+
 #[test]
 fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
     let dir = scratch("render");
