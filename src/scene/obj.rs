@@ -105,6 +105,8 @@ fn available_memory() -> Option<u64> {
     Some(kib * 1024)
 }
 
+const LOAD_OPTIONS: tobj::LoadOptions = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+
 /// tobj's models, and its materials or why the MTL could not be read.
 type Loaded = (Vec<tobj::Model>, Result<Vec<tobj::Material>, tobj::LoadError>);
 
@@ -116,9 +118,8 @@ fn read(path: &Path) -> Result<Loaded> {
         check_fits(path, meta.len(), available)?;
     }
     check_mtl_colours(path)?;
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     // A last guard for inputs that make tobj itself panic: an error, never a crash.
-    let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &options))
+    let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &LOAD_OPTIONS))
         .map_err(|_| anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display()))?;
     let (models, materials) = loaded.map_err(|e| match std::fs::read(path).ok().and_then(|text| locate_error(&text)) {
         Some((line, expected)) => anyhow!("{}:{line}: {expected} (tobj: {e})", path.display()),
@@ -461,8 +462,7 @@ mod tests {
             (format!("{tri}f 1 2 0\n"), 4, "`0`"),
         ];
         let tobj_reads = |text: &str| {
-            let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
-            tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| Err(tobj::LoadError::OpenFileFailed)).is_ok()
+            tobj::load_obj_buf(&mut text.as_bytes(), &LOAD_OPTIONS, |_| Err(tobj::LoadError::OpenFileFailed)).is_ok()
         };
         for (text, line, expected) in &refused {
             assert!(!tobj_reads(text), "{text}");
