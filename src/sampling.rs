@@ -1,7 +1,7 @@
 //! Warps from the unit square to directions, each beside its pdf (solid-angle measure).
 
 use glam::{Vec2, Vec3};
-use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4};
+use std::f32::consts::{FRAC_1_PI, FRAC_PI_4};
 
 /// The largest f32 below 1: a number rescaled into [0, 1) that rounds up to 1 is kept at it.
 pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
@@ -13,13 +13,26 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
     if o == Vec2::ZERO {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, FRAC_PI_4 * (o.y / o.x))
+    // θ = a, or π/2 − a in the other wedge (where cos θ = sin a and sin θ = cos a), with
+    // |a| ≤ π/4: the range `sin_cos_quarter` covers.
+    if o.x.abs() > o.y.abs() {
+        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.y / o.x));
+        o.x * Vec2::new(c, s)
     } else {
-        (o.y, FRAC_PI_2 - FRAC_PI_4 * (o.x / o.y))
-    };
-    let (s, c) = theta.sin_cos();
-    r * Vec2::new(c, s)
+        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.x / o.y));
+        o.y * Vec2::new(s, c)
+    }
+}
+
+/// sin a and cos a for |a| ≤ π/4, by the minimax polynomials of Cephes' `sinf` and `cosf`
+/// (Moshier; within about an ulp there), inline where libm's `sincosf` reduces any argument
+/// and is a call: that call was 2 % of a bunny render's time.
+#[inline]
+fn sin_cos_quarter(a: f32) -> (f32, f32) {
+    let z = a * a;
+    let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * a + a;
+    let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    (s, c)
 }
 
 /// Cosine-weighted direction about +z (Malley's method); density `cosine_hemisphere_pdf`.
@@ -53,6 +66,22 @@ mod tests {
         }
         let rim = sample_concentric_disk(Vec2::new(1.0, 0.5));
         assert!((rim.length() - 1.0).abs() < 1e-6);
+    }
+
+    /// Within 2 ulp of 1 (2.4e-7) of the true sine and cosine over the whole quarter range,
+    /// and exact at 0.
+    #[test]
+    fn sin_cos_quarter_matches_f64_trigonometry() {
+        let n = 100_000;
+        let mut worst = 0.0f64;
+        for k in -n..=n {
+            let a = FRAC_PI_4 * k as f32 / n as f32;
+            let (s, c) = sin_cos_quarter(a);
+            let (s64, c64) = (a as f64).sin_cos();
+            worst = worst.max((s as f64 - s64).abs()).max((c as f64 - c64).abs());
+        }
+        assert!(worst < 2.4e-7, "{worst:e}");
+        assert_eq!(sin_cos_quarter(0.0), (0.0, 1.0));
     }
 
     #[test]
