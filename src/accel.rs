@@ -385,11 +385,15 @@ trait Packet: Sized {
     const MIXES_GROUPS: bool;
     /// What one lane is packed from.
     type Lane: Copy;
+    /// What the test needs of a ray beyond its origin and direction, made when the ray first
+    /// reaches a leaf: most rays of a scene miss most of its kinds of primitive.
+    type Prepared;
     fn pack(lanes: &[Self::Lane]) -> Self;
     fn unpack(&self, positions: &[Vec3], lane: usize) -> Primitive;
+    fn prepare(ray: &geometry::Ray) -> Self::Prepared;
     /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`). Unused lanes
     /// repeat the last primitive, so they are never nearer than it and need no mask.
-    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)>;
+    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, prepared: &Self::Prepared, tmax: f32) -> Option<(usize, f32, Vec2)>;
     /// The hit on lane `lane` at surface coordinates `uv`.
     fn hit(&self, positions: &[Vec3], lane: usize, uv: Vec2) -> Hit;
 }
@@ -407,6 +411,7 @@ impl Packet for Triangle4 {
     const MIXES_GROUPS: bool = false;
     /// The triangle's vertex indices.
     type Lane = [u32; 3];
+    type Prepared = geometry::Shear;
     fn pack(lanes: &[[u32; 3]]) -> Self {
         Triangle4::new(lanes)
     }
@@ -414,8 +419,12 @@ impl Packet for Triangle4 {
         Primitive::Triangle(self.triangle(positions, lane))
     }
     #[inline(always)]
-    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
-        Triangle4::intersect(self, positions, ray, tmax)
+    fn prepare(ray: &geometry::Ray) -> geometry::Shear {
+        geometry::Shear::new(ray)
+    }
+    #[inline(always)]
+    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, shear: &geometry::Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        Triangle4::intersect(self, positions, ray, shear, tmax)
     }
     // Inlined into the path loop (integrator.rs says why).
     #[inline(always)]
@@ -435,6 +444,7 @@ impl Packet for Quad4 {
     const MIXES_GROUPS: bool = true;
     /// (corner, edge1, edge2).
     type Lane = [Vec3; 3];
+    type Prepared = ();
     fn pack(lanes: &[[Vec3; 3]]) -> Self {
         Quad4::new(lanes)
     }
@@ -442,8 +452,9 @@ impl Packet for Quad4 {
         let [corner, edge1, edge2] = self.quad(lane);
         Primitive::Quad { corner, edge1, edge2 }
     }
+    fn prepare(_: &geometry::Ray) {}
     #[inline(always)]
-    fn intersect(&self, _: &[Vec3], ray: &geometry::Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    fn intersect(&self, _: &[Vec3], ray: &geometry::Ray, _: &(), tmax: f32) -> Option<(usize, f32, Vec2)> {
         Quad4::intersect(self, ray, tmax)
     }
     // Inlined into the path loop (integrator.rs says why).
@@ -535,10 +546,12 @@ impl<P: Packet> Packed<P> {
     #[inline(always)]
     fn intersect(&self, r: &BoxRay, ray: &geometry::Ray, t_best: &mut f32) -> Option<(u32, u8, Vec2)> {
         let mut best = None;
+        let mut prepared = None;
         self.bvh.traverse(r, t_best, |code, t_best| {
+            let prepared = prepared.get_or_insert_with(|| P::prepare(ray));
             let (first, count) = leaf_range(code);
             for packet in first..first + count {
-                if let Some((lane, t, uv)) = self.packets[packet].intersect(&self.positions, ray, *t_best) {
+                if let Some((lane, t, uv)) = self.packets[packet].intersect(&self.positions, ray, prepared, *t_best) {
                     *t_best = t;
                     best = Some((packet as u32, lane as u8, uv));
                 }
@@ -550,10 +563,11 @@ impl<P: Packet> Packed<P> {
 
     #[inline(always)]
     fn occluded(&self, r: &BoxRay, ray: &geometry::Ray, tmax: f32) -> bool {
-        let mut hit = false;
+        let (mut hit, mut prepared) = (false, None);
         self.bvh.traverse(r, &mut { tmax }, |code, t| {
+            let prepared = prepared.get_or_insert_with(|| P::prepare(ray));
             let (first, count) = leaf_range(code);
-            hit = self.packets[first..first + count].iter().any(|p| p.intersect(&self.positions, ray, *t).is_some());
+            hit = self.packets[first..first + count].iter().any(|p| p.intersect(&self.positions, ray, prepared, *t).is_some());
             hit
         });
         hit

@@ -75,7 +75,7 @@ impl Primitive {
     pub fn intersect(&self, ray: &Ray, tmin: f32, tmax: f32) -> f32 {
         let (o, d) = (Vec3::from(ray.o), Vec3::from(ray.d));
         let t = match *self {
-            Primitive::Triangle(v) => intersect_triangle(v, ray).map_or(f32::INFINITY, |(t, _)| t),
+            Primitive::Triangle(v) => intersect_triangle(v, ray, &Shear::new(ray)).map_or(f32::INFINITY, |(t, _)| t),
             Primitive::Sphere { center, radius } => intersect_sphere(center, radius, o, d, tmin, tmax),
             Primitive::Cylinder { base, axis, height, radius } => intersect_cylinder(base, axis, height, radius, o, d, tmin, tmax),
             Primitive::Quad { corner, edge1, edge2 } => intersect_quad(corner, edge1, edge2, o, d, tmin, tmax),
@@ -88,7 +88,10 @@ impl Primitive {
     /// error scales with the point's magnitude, not with the ray's length.
     pub fn hit(&self, o: Vec3, d: Vec3, t: f32) -> Hit {
         match *self {
-            Primitive::Triangle(v) => triangle_hit(v, intersect_triangle(v, &Ray::new(o, d)).map_or(Vec2::ZERO, |(_, b)| b)),
+            Primitive::Triangle(v) => {
+                let ray = Ray::new(o, d);
+                triangle_hit(v, intersect_triangle(v, &ray, &Shear::new(&ray)).map_or(Vec2::ZERO, |(_, b)| b))
+            }
             Primitive::Sphere { center, radius } => {
                 let n = (o + t * d - center).normalize();
                 let phi = n.z.atan2(n.x).rem_euclid(std::f32::consts::TAU);
@@ -136,10 +139,7 @@ pub fn quad_hit(q: [Vec3; 3], st: Vec2) -> Hit {
     Hit { p: quad_point(q, st), ng: edge1.cross(edge2).normalize(), uv: st, offset: OFFSET_SCALE * magnitude }
 }
 
-/// A ray with what the watertight triangle test needs of it computed once, not once per
-/// triangle: the axis permutation that makes the largest direction component z (x and y
-/// swapped when it is negative, which keeps the winding) and the shear that maps the
-/// direction to +z (Woop, Benthin, Wald, JCGT 2013, §3).
+/// A ray, as the intersection tests take it.
 ///
 /// Its vectors are 16-byte `Vec3A`s: with 12-byte `Vec3`s the ray was copied in 8- and 4-byte
 /// pieces and read back as 16-byte vectors, a load the store buffer cannot forward, and those
@@ -148,27 +148,43 @@ pub fn quad_hit(q: [Vec3; 3], st: Vec2) -> Hit {
 pub struct Ray {
     pub o: Vec3A,
     pub d: Vec3A,
-    /// (sx, sy, sz) of the paper, in the permuted axes.
-    shear: Vec3A,
-    /// The permutation (kx, ky, kz): `intersect_triangle` dispatches on it to a copy with
-    /// constant indices, `Triangle4` indexes its lanes with it at run time.
-    axes: [u8; 3],
 }
 
 impl Ray {
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> Self {
+        Ray { o: o.into(), d: d.into() }
+    }
+}
+
+/// What the watertight triangle test needs of a ray, made once a ray rather than once a
+/// triangle, and only for a ray that reaches a triangle: the axis permutation that makes the
+/// largest direction component z (x and y swapped when it is negative, which keeps the
+/// winding) and the shear that maps the direction to +z (Woop, Benthin, Wald, JCGT 2013, §3).
+#[derive(Clone, Copy, Debug)]
+pub struct Shear {
+    /// (sx, sy, sz) of the paper, in the permuted axes.
+    s: Vec3A,
+    /// The permutation (kx, ky, kz): `intersect_triangle` dispatches on it to a copy with
+    /// constant indices, `Triangle4` indexes its lanes with it at run time.
+    axes: [u8; 3],
+}
+
+impl Shear {
+    #[inline]
+    pub fn new(ray: &Ray) -> Self {
         // (kx, ky, kz) from a table by kz and the sign of d[kz] (kx and ky swapped when it is
         // negative, to keep the winding): no modulo, swap or branch on the sign, and the
         // direction's components read from an array (1.6 % of a bunny render's instructions).
         const AXES: [[u8; 3]; 6] = [[1, 2, 0], [2, 1, 0], [2, 0, 1], [0, 2, 1], [0, 1, 2], [1, 0, 2]];
+        let d = Vec3::from(ray.d);
         let kz = d.abs().max_position();
         let v = d.to_array();
         let axes = AXES[2 * kz + usize::from(v[kz] < 0.0)];
         let [kx, ky, kz] = axes.map(usize::from);
         // One vector division for the three, each lane rounded as a scalar one.
-        let shear = Vec3A::new(v[kx], v[ky], 1.0) / Vec3A::splat(v[kz]);
-        Ray { o: o.into(), d: d.into(), shear, axes }
+        let s = Vec3A::new(v[kx], v[ky], 1.0) / Vec3A::splat(v[kz]);
+        Shear { s, axes }
     }
 }
 
@@ -177,21 +193,21 @@ impl Ray {
 /// barycentrics (b1, b2) of v1 and v2. Edge functions that land exactly on 0 are redone in
 /// f64, as the paper prescribes.
 #[inline]
-pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
+pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray, shear: &Shear) -> Option<(f32, Vec2)> {
     // One monomorphised copy per permutation, so every axis index below is a constant.
-    match ray.axes {
-        [1, 2, 0] => woop::<1, 2, 0>(v, ray),
-        [2, 1, 0] => woop::<2, 1, 0>(v, ray),
-        [2, 0, 1] => woop::<2, 0, 1>(v, ray),
-        [0, 2, 1] => woop::<0, 2, 1>(v, ray),
-        [0, 1, 2] => woop::<0, 1, 2>(v, ray),
-        _ => woop::<1, 0, 2>(v, ray),
+    match shear.axes {
+        [1, 2, 0] => woop::<1, 2, 0>(v, ray, shear),
+        [2, 1, 0] => woop::<2, 1, 0>(v, ray, shear),
+        [2, 0, 1] => woop::<2, 0, 1>(v, ray, shear),
+        [0, 2, 1] => woop::<0, 2, 1>(v, ray, shear),
+        [0, 1, 2] => woop::<0, 1, 2>(v, ray, shear),
+        _ => woop::<1, 0, 2>(v, ray, shear),
     }
 }
 
 #[inline(always)]
-fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &Ray) -> Option<(f32, Vec2)> {
-    let (sx, sy, sz) = (ray.shear.x, ray.shear.y, ray.shear.z);
+fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &Ray, shear: &Shear) -> Option<(f32, Vec2)> {
+    let (sx, sy, sz) = (shear.s.x, shear.s.y, shear.s.z);
     let o = Vec3::from(ray.o);
     let rel = |p: Vec3| {
         let q = p - o;
@@ -254,9 +270,9 @@ impl Triangle4 {
     /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
     /// first of equals, so a repeated triangle never shadows its original.
     #[inline]
-    pub fn intersect(&self, positions: &[Vec3], ray: &Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
-        let [kx, ky, kz] = ray.axes.map(usize::from);
-        let (o, s) = (ray.o.to_array(), ray.shear);
+    pub fn intersect(&self, positions: &[Vec3], ray: &Ray, shear: &Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        let [kx, ky, kz] = shear.axes.map(usize::from);
+        let (o, s) = (ray.o.to_array(), shear.s);
         let rel = |p: &[Vec4; 3]| {
             let qz = p[kz] - Vec4::splat(o[kz]);
             (p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz, p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz, Vec4::splat(s.z) * qz)
@@ -269,7 +285,7 @@ impl Triangle4 {
         if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).any() {
             // An edge through the ray exactly: the scalar test redoes it in f64.
             return (0..4)
-                .filter_map(|i| intersect_triangle(self.triangle(positions, i), ray).map(|(t, b)| (i, t, b)))
+                .filter_map(|i| intersect_triangle(self.triangle(positions, i), ray, shear).map(|(t, b)| (i, t, b)))
                 .filter(|&(_, t, _)| t < tmax)
                 .min_by(|x, y| x.1.total_cmp(&y.1));
         }
@@ -539,7 +555,8 @@ mod tests {
         for target in targets {
             for origin in [Vec3::ZERO, Vec3::new(0.1, -0.05, 0.2), Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.01, 0.02, -0.4)] {
                 let d = (target - origin).normalize();
-                assert!(tris.iter().any(|&t| intersect_triangle(t, &Ray::new(origin, d)).is_some()), "{origin} -> {target} slipped through");
+                let ray = Ray::new(origin, d);
+                assert!(tris.iter().any(|&t| intersect_triangle(t, &ray, &Shear::new(&ray)).is_some()), "{origin} -> {target} slipped through");
                 rays += 1;
             }
         }
