@@ -394,8 +394,6 @@ trait Packet: Sized {
     /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`). Unused lanes
     /// repeat the last primitive, so they are never nearer than it and need no mask.
     fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, prepared: &Self::Prepared, tmax: f32) -> Option<(usize, f32, Vec2)>;
-    /// The hit on lane `lane` at surface coordinates `uv`.
-    fn hit(&self, positions: &[Vec3], lane: usize, uv: Vec2) -> Hit;
 }
 
 /// Mesh triangles merge whatever the areas: neighbours in a mesh are small beside the mesh,
@@ -426,11 +424,6 @@ impl Packet for Triangle4 {
     fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, shear: &geometry::Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
         Triangle4::intersect(self, positions, ray, shear, tmax)
     }
-    // Inlined into the path loop (integrator.rs says why).
-    #[inline(always)]
-    fn hit(&self, positions: &[Vec3], lane: usize, uv: Vec2) -> Hit {
-        geometry::triangle_hit(self.triangle(positions, lane), uv)
-    }
 }
 
 /// Quads are walls and floors, as large as the scene: merging opposite walls made a leaf the
@@ -456,11 +449,6 @@ impl Packet for Quad4 {
     #[inline(always)]
     fn intersect(&self, _: &[Vec3], ray: &geometry::Ray, _: &(), tmax: f32) -> Option<(usize, f32, Vec2)> {
         Quad4::intersect(self, ray, tmax)
-    }
-    // Inlined into the path loop (integrator.rs says why).
-    #[inline(always)]
-    fn hit(&self, _: &[Vec3], lane: usize, uv: Vec2) -> Hit {
-        geometry::quad_hit(self.quad(lane), uv)
     }
 }
 
@@ -759,8 +747,8 @@ impl Accel {
     #[inline(always)]
     pub fn hit(&self, isect: &Intersection, o: Vec3, d: Vec3) -> Hit {
         match isect.slot {
-            Slot::Triangle { packet, lane } => self.triangles.packets[packet as usize].hit(&self.triangles.positions, lane as usize, isect.uv),
-            Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(&[], lane as usize, isect.uv),
+            Slot::Triangle { packet, lane } => geometry::triangle_hit(self.triangles.packets[packet as usize].triangle(&self.triangles.positions, lane as usize), isect.uv),
+            Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(lane as usize, isect.uv),
             Slot::Analytic(i) => self.analytic[i as usize].hit(o, d, isect.t),
         }
     }

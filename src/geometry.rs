@@ -134,9 +134,14 @@ pub fn quad_point([corner, edge1, edge2]: [Vec3; 3], st: Vec2) -> Vec3 {
 /// The hit on the quad (corner, edge1, edge2) at (s, t).
 #[inline]
 pub fn quad_hit(q: [Vec3; 3], st: Vec2) -> Hit {
-    let [corner, edge1, edge2] = q;
+    let (ng, offset) = quad_normal_and_offset(q);
+    Hit { p: quad_point(q, st), ng, uv: st, offset }
+}
+
+/// A quad's unit normal and its hits' offset, the same at every point of it.
+fn quad_normal_and_offset([corner, edge1, edge2]: [Vec3; 3]) -> (Vec3, f32) {
     let magnitude = corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element();
-    Hit { p: quad_point(q, st), ng: edge1.cross(edge2).normalize(), uv: st, offset: OFFSET_SCALE * magnitude }
+    (edge1.cross(edge2).normalize(), OFFSET_SCALE * magnitude)
 }
 
 /// A ray, as the intersection tests take it.
@@ -312,6 +317,9 @@ pub struct Quad4 {
     /// e1 × e2, and (e1 × e2) / |e1 × e2|².
     n: [Vec4; 3],
     w: [Vec4; 3],
+    /// A hit's unit normal and offset (`quad_hit`'s), which every point of a quad shares.
+    ng: [Vec4; 3],
+    offset: Vec4,
 }
 
 type V4 = [Vec4; 3];
@@ -338,7 +346,16 @@ impl Quad4 {
             e2: pack(&|q| q[2]),
             n: pack(&|q| q[1].cross(q[2])),
             w: pack(&|q| reciprocal_normal(q[1].cross(q[2]))),
+            ng: pack(&|q| quad_normal_and_offset(q).0),
+            offset: Vec4::from_array(std::array::from_fn(|i| quad_normal_and_offset(lane(i)).1)),
         }
+    }
+
+    /// Lane `lane`'s hit at (s, t), as `quad_hit` makes it, its normal and offset stored.
+    #[inline]
+    pub fn hit(&self, lane: usize, st: Vec2) -> Hit {
+        let ng = Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane]);
+        Hit { p: quad_point(self.quad(lane), st), ng, uv: st, offset: self.offset[lane] }
     }
 
     /// Lane `lane` as (corner, edge1, edge2).
