@@ -36,9 +36,9 @@ fn mtl_files(obj: &Path) -> Vec<PathBuf> {
 
 /// tobj 4.0.5 panics on an MTL colour with fewer than three numbers (found by fuzzing);
 /// this check turns that into an error with the line, before tobj reads the file.
-fn check_mtl_colours(obj: &Path) -> Result<()> {
-    for mtl in mtl_files(obj) {
-        let Ok(bytes) = std::fs::read(&mtl) else { continue };
+fn check_mtl_colours(mtl_files: &[PathBuf]) -> Result<()> {
+    for mtl in mtl_files {
+        let Ok(bytes) = std::fs::read(mtl) else { continue };
         for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
             let mut words = l.split_whitespace();
             if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
@@ -54,9 +54,9 @@ fn check_mtl_colours(obj: &Path) -> Result<()> {
 /// The line of an OBJ's MTL that tobj refused, and what its statement takes: tobj names no
 /// line. It reads an MTL a statement (a line) at a time, each on its own, so the first line
 /// it refuses alone is the one.
-fn locate_mtl_error(obj: &Path) -> Option<(PathBuf, usize, String)> {
-    for mtl in mtl_files(obj) {
-        let Ok(bytes) = std::fs::read(&mtl) else { continue };
+fn locate_mtl_error(mtl_files: &[PathBuf]) -> Option<(&Path, usize, String)> {
+    for mtl in mtl_files {
+        let Ok(bytes) = std::fs::read(mtl) else { continue };
         for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
             if tobj::load_mtl_buf(&mut &line[..]).is_ok() {
                 continue;
@@ -107,8 +107,14 @@ fn available_memory() -> Option<u64> {
 
 const LOAD_OPTIONS: tobj::LoadOptions = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
 
-/// tobj's models, and its materials or why the MTL could not be read.
-type Loaded = (Vec<tobj::Model>, Result<Vec<tobj::Material>, tobj::LoadError>);
+/// An OBJ as tobj read it.
+struct Loaded {
+    models: Vec<tobj::Model>,
+    /// Its MTL's materials, or why they could not be read.
+    materials: Result<Vec<tobj::Material>, tobj::LoadError>,
+    /// The MTL files its `mtllib` lines name, read from it once.
+    mtl_files: Vec<PathBuf>,
+}
 
 fn read(path: &Path) -> Result<Loaded> {
     if !path.is_file() {
@@ -117,7 +123,8 @@ fn read(path: &Path) -> Result<Loaded> {
     if let (Ok(meta), Some(available)) = (std::fs::metadata(path), available_memory()) {
         check_fits(path, meta.len(), available)?;
     }
-    check_mtl_colours(path)?;
+    let mtl_files = mtl_files(path);
+    check_mtl_colours(&mtl_files)?;
     // A last guard for inputs that make tobj itself panic: an error, never a crash.
     let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &LOAD_OPTIONS))
         .map_err(|_| anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display()))?;
@@ -128,7 +135,7 @@ fn read(path: &Path) -> Result<Loaded> {
     if models.iter().all(|m| m.mesh.indices.is_empty()) {
         bail!("{}: no faces: expected an OBJ with at least one triangle", path.display());
     }
-    Ok((models, materials))
+    Ok(Loaded { models, materials, mtl_files })
 }
 
 /// The line of an OBJ that tobj refused, and what was expected there: tobj names no line. The
@@ -234,22 +241,21 @@ fn parse_rgb(s: &str) -> Option<Vec3> {
 
 /// Adds the meshes of `path` to the builder.
 pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, rule: Option<TangentRule>, rotation: Vec2) -> Result<()> {
-    let (models, mtl) = read(path)?;
-    let mtl_materials = match mtl {
+    let Loaded { models, materials, mtl_files } = read(path)?;
+    let mtl_materials = match materials {
         Ok(m) => m,
         // A material from the scene file makes the MTL moot; a missing MTL is a warning, a
         // malformed one an error.
         Err(_) if material.is_some() => Vec::new(),
         Err(e) => {
-            if let Some((mtl, line, expected)) = locate_mtl_error(path) {
+            if let Some((mtl, line, expected)) = locate_mtl_error(&mtl_files) {
                 bail!("{}:{line}: {expected} (tobj: {e})", mtl.display());
             }
             b.warnings.push(format!("{}: its MTL did not load ({e}); using the default material", path.display()));
             Vec::new()
         }
     };
-    // The OBJ is read again for its `mtllib` name only where a material's error could need it.
-    let mtl_name = if mtl_materials.is_empty() { String::new() } else { mtl_files(path).first().map_or_else(|| path.with_extension("mtl"), PathBuf::clone).display().to_string() };
+    let mtl_name = mtl_files.first().map_or_else(|| path.with_extension("mtl"), PathBuf::clone).display().to_string();
     let mut converted = Vec::with_capacity(mtl_materials.len());
     for m in &mtl_materials {
         let (mat, emission, rot) = mtl_material(m, &mtl_name)?;
@@ -369,7 +375,7 @@ fn permute<T: Copy>(values: Vec<T>, order: &[u32]) -> Vec<T> {
 /// field of view; one quad light of radiance 15 above and in front of it, facing it, as
 /// wide as the mesh's bounding sphere; an environment of 0.1.
 pub fn default_scene(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<super::Scene> {
-    let (models, _) = read(path)?;
+    let models = read(path)?.models;
     // In f64: framing a mesh whose coordinates reach ~1e30 squares them, and an f32 overflow
     // there wrote NaN into the scene text.
     let (mut lo, mut hi) = (DVec3::MAX, DVec3::MIN);
