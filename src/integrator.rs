@@ -13,9 +13,10 @@
 //! were the hottest instructions of a profile. Inlined, the values stay in registers (Cornell
 //! box 1.85 → 1.67 s, docs/performance.md).
 
+use crate::accel::{Accel, Intersection};
+use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::Vec3;
-use crate::sampler::Sampler;
 
 /// Interactions before Russian roulette may end a path, by default (pbrt-v4 uses the same depth).
 pub const RR_DEPTH: u32 = 3;
@@ -53,8 +54,33 @@ fn reflectance(m: &crate::brdf::Material) -> Vec3 {
     }
 }
 
+/// What a path asks of the scene's geometry: its rays. A render asks the scene's BVH; the
+/// benchmark that splits a render's time into tracing and the rest (`bench::tracing_split`)
+/// also keeps every ray, to trace them again alone.
+pub trait Tracer {
+    fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection>;
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool;
+}
+
+impl Tracer for Accel {
+    #[inline(always)]
+    fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
+        Accel::intersect(self, o, d, tmax)
+    }
+
+    #[inline(always)]
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
+        Accel::occluded(self, o, d, tmax)
+    }
+}
+
 /// Traces one path from `o` along the unit `d`.
-pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
+pub fn trace(scene: &Scene, o: Vec3, d: Vec3, sampler: &mut Sampler) -> PathSample {
+    trace_with(scene, &scene.accel, o, d, sampler)
+}
+
+/// `trace`, its rays answered by `tracer`.
+pub fn trace_with(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
     let settings = &scene.settings;
     let lights = &scene.lights;
     let mut out = PathSample::default();
@@ -66,7 +92,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
     loop {
         // Trace.
         out.rays += 1;
-        let Some(isect) = scene.accel.intersect(o, d, f32::INFINITY) else {
+        let Some(isect) = tracer.intersect(o, d, f32::INFINITY) else {
             if let Some(env) = &lights.environment {
                 let w = if depth == 0 { 1.0 } else { power_heuristic(brdf_pdf, lights.pdf_environment(d)) };
                 l += beta * env.radiance(d) * w;
@@ -97,7 +123,7 @@ pub fn trace(scene: &Scene, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> 
             if e.f != Vec3::ZERO {
                 out.rays += 1;
                 let (so, sd, tmax) = ls.shadow_ray(&hit);
-                if !scene.accel.occluded(so, sd, tmax) {
+                if !tracer.occluded(so, sd, tmax) {
                     l += beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
                 }
             }

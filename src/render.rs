@@ -3,7 +3,7 @@
 //! count.
 
 use crate::film::{AovSums, Film, PixelSums, Tile};
-use crate::integrator::trace;
+use crate::integrator::{PathSample, Tracer, trace_with};
 use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::Vec2;
@@ -56,21 +56,28 @@ pub(crate) fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
     out
 }
 
+/// Sample `k` of pixel (px, py): the path of its camera ray, through a point of the pixel
+/// that is the sample's first 2D number.
+#[inline(always)]
+pub fn camera_sample(scene: &Scene, tracer: &impl Tracer, px: u32, py: u32, k: u32) -> PathSample {
+    let s = &scene.settings;
+    let pixel = py as u64 * s.width as u64 + px as u64;
+    let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64, s.spp);
+    let film = Vec2::new(px as f32, py as f32) + sampler.get2();
+    let d = scene.camera.direction(film, s.width, s.height);
+    trace_with(scene, tracer, scene.camera.position, d, &mut sampler)
+}
+
 /// Renders `samples` of every pixel of `tile` into its sums, which it clears first.
 fn render_tile(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
-    let s = &scene.settings;
     tile.clear();
     let (x0, y0, w, h) = (tile.x0, tile.y0, tile.width, tile.height);
     for y in 0..h {
         for x in 0..w {
             let (px, py) = (x0 + x, y0 + y);
             let j = (y * w + x) as usize;
-            let pixel = py as u64 * s.width as u64 + px as u64;
             for k in samples.clone() {
-                let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64, s.spp);
-                let film = Vec2::new(px as f32, py as f32) + sampler.get2();
-                let d = scene.camera.direction(film, s.width, s.height);
-                let p = trace(scene, scene.camera.position, d, &mut sampler);
+                let p = camera_sample(scene, &scene.accel, px, py, k);
                 tile.rays += p.rays as u64;
                 if !p.radiance.is_finite() {
                     tile.nonfinite += 1;
