@@ -314,9 +314,11 @@ pub struct Quad4 {
     corner: [Vec4; 3],
     e1: [Vec4; 3],
     e2: [Vec4; 3],
-    /// e1 × e2, and (e1 × e2) / |e1 × e2|².
+    /// e1 × e2, and the axes `quad_axes` makes of it: a point's (s, t) is its offset from the
+    /// corner dotted with them.
     n: [Vec4; 3],
-    w: [Vec4; 3],
+    s_axis: [Vec4; 3],
+    t_axis: [Vec4; 3],
     /// A hit's unit normal and offset (`quad_hit`'s), which every point of a quad shares.
     ng: [Vec4; 3],
     offset: Vec4,
@@ -329,12 +331,6 @@ fn dot4(a: &V4, b: &V4) -> Vec4 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// As glam's `Vec3::cross`, lane-wise.
-#[inline(always)]
-fn cross4(a: &V4, b: &V4) -> V4 {
-    [a[1] * b[2] - b[1] * a[2], a[2] * b[0] - b[2] * a[0], a[0] * b[1] - b[0] * a[1]]
-}
-
 impl Quad4 {
     /// Packs 1 to 4 quads, given as (corner, edge1, edge2).
     pub fn new(quads: &[[Vec3; 3]]) -> Self {
@@ -345,7 +341,8 @@ impl Quad4 {
             e1: pack(&|q| q[1]),
             e2: pack(&|q| q[2]),
             n: pack(&|q| q[1].cross(q[2])),
-            w: pack(&|q| reciprocal_normal(q[1].cross(q[2]))),
+            s_axis: pack(&|q| quad_axes(q[1], q[2], q[1].cross(q[2]))[0]),
+            t_axis: pack(&|q| quad_axes(q[1], q[2], q[1].cross(q[2]))[1]),
             ng: pack(&|q| quad_normal_and_offset(q).0),
             offset: Vec4::from_array(std::array::from_fn(|i| quad_normal_and_offset(lane(i)).1)),
         }
@@ -378,8 +375,7 @@ impl Quad4 {
             return None;
         }
         let q: V4 = std::array::from_fn(|i| o[i] + t * d[i] - self.corner[i]);
-        let s = dot4(&self.w, &cross4(&q, &self.e2));
-        let u = dot4(&self.w, &cross4(&self.e1, &q));
+        let (s, u) = (dot4(&q, &self.s_axis), dot4(&q, &self.t_axis));
         let inside = |x: Vec4| x.cmpge(Vec4::ZERO) & x.cmple(Vec4::ONE);
         let i = nearest_lane(mask & (inside(s) & inside(u)).bitmask(), t)?;
         Some((i, t[i], Vec2::new(s[i], u[i])))
@@ -451,10 +447,19 @@ fn reciprocal_normal(n: Vec3) -> Vec3 {
     unit / (unit.length_squared() * m)
 }
 
+/// The axes a and b of a quad's (s, t): a point corner + q of its plane is q = s·e1 + t·e2,
+/// and s = w·(q × e2) = q·(e2 × w), t = w·(e1 × q) = q·(w × e1) for w = n / |n|², so that a
+/// packet stores e2 × w and w × e1 and a ray's test takes two dot products for (s, t) where
+/// it took two cross products as well.
+fn quad_axes(e1: Vec3, e2: Vec3, n: Vec3) -> [Vec3; 2] {
+    let w = reciprocal_normal(n);
+    [e2.cross(w), w.cross(e1)]
+}
+
 /// (s, t) of the point corner + q in the quad's plane: q = s·e1 + t·e2.
 fn quad_coordinates(e1: Vec3, e2: Vec3, n: Vec3, q: Vec3) -> Vec2 {
-    let w = reciprocal_normal(n);
-    Vec2::new(w.dot(q.cross(e2)), w.dot(e1.cross(q)))
+    let [a, b] = quad_axes(e1, e2, n);
+    Vec2::new(q.dot(a), q.dot(b))
 }
 
 fn intersect_quad(corner: Vec3, e1: Vec3, e2: Vec3, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> f32 {
