@@ -111,7 +111,7 @@ pub fn trace_with(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3,
         }
         let sp = scene.shade(&isect, hit, d);
         if depth == 0 {
-            (out.albedo, out.normal, out.depth) = (reflectance(&sp.material), sp.frame.n, isect.t);
+            (out.albedo, out.normal, out.depth) = (reflectance(sp.material), sp.frame.n, isect.t);
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
