@@ -1,11 +1,12 @@
 //! How a render's time splits into tracing and the rest: `cargo bench --bench split [SCENE...]`
-//! (the bench scenes of scenes/bench/, all four by default; ~2 min).
+//! (the bench scenes of scenes/bench/, all four by default; ~3 min).
 //!
 //! Each scene and variant (Lambert, glossy) is rendered on 1 thread at 512² and 4 spp, its
 //! rays kept, and those rays traced again alone in the same order (`bench::tracing_split`);
-//! the best of 5 runs each, the two alternating. Tracing alone is at most what it takes of the render, so the rest
-//! (shading, light and BRDF samples, the sampler) is at least the difference: what a renderer
-//! that shaded many paths at once in SIMD could save, and what it could not.
+//! the best of 5 runs each, the two alternating. Tracing alone is at most what it takes of the
+//! render, so the rest (shading, light and BRDF samples, the sampler) is at least the
+//! difference: what a renderer that shaded many paths at once in SIMD could save, and what it
+//! could not.
 //! docs/performance.md has the figures.
 
 use lobe::bench::{GLOSSY, SCENES, generate_meshes, tracing_split};

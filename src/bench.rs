@@ -587,8 +587,8 @@ pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> 
 mod tests {
     use super::*;
 
-    /// The split's log holds every ray a render traces: as many as the render counts, the
-    /// shadow rays among them as many as its paths' light samples that needed one.
+    /// The split's log holds every ray a render traces: as many as the render counts, shadow
+    /// rays among them.
     #[test]
     fn the_split_replays_every_ray_the_render_traces() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench/cornell.toml");

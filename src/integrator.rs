@@ -74,13 +74,9 @@ impl Tracer for Accel {
     }
 }
 
-/// Traces one path from `o` along the unit `d`.
-pub fn trace(scene: &Scene, o: Vec3, d: Vec3, sampler: &mut Sampler) -> PathSample {
-    trace_with(scene, &scene.accel, o, d, sampler)
-}
-
-/// `trace`, its rays answered by `tracer`.
-pub fn trace_with(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
+/// Traces one path from `o` along the unit `d`, its rays answered by `tracer` (in a render,
+/// `scene.accel`).
+pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
     let settings = &scene.settings;
     let lights = &scene.lights;
     let mut out = PathSample::default();

@@ -3,7 +3,7 @@
 //! count.
 
 use crate::film::{AovSums, Film, PixelSums, Tile};
-use crate::integrator::{PathSample, Tracer, trace_with};
+use crate::integrator::{PathSample, Tracer, trace};
 use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::Vec2;
@@ -65,7 +65,7 @@ pub fn camera_sample(scene: &Scene, tracer: &impl Tracer, px: u32, py: u32, k: u
     let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64, s.spp);
     let film = Vec2::new(px as f32, py as f32) + sampler.get2();
     let d = scene.camera.direction(film, s.width, s.height);
-    trace_with(scene, tracer, scene.camera.position, d, &mut sampler)
+    trace(scene, tracer, scene.camera.position, d, &mut sampler)
 }
 
 /// Renders `samples` of every pixel of `tile` into its sums, which it clears first.
