@@ -11,6 +11,9 @@ use super::{Builder, Mesh, Shape, TangentRule};
 use crate::brdf::{AshikhminShirley, Lambert, Material};
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{DVec3, Quat, Vec2, Vec3};
+use std::cell::RefCell;
+use std::io::BufReader;
+use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 
 pub struct Transform {
@@ -25,27 +28,16 @@ impl Transform {
     }
 }
 
-/// The MTL files an OBJ names, as tobj reads its `mtllib` lines (the rest of the line, one
-/// name that may hold spaces), beside the OBJ.
-fn mtl_files(obj: &Path) -> Vec<PathBuf> {
-    let Ok(text) = std::fs::read(obj) else { return Vec::new() };
-    let dir = obj.parent().unwrap_or(Path::new("."));
-    let text = String::from_utf8_lossy(&text);
-    text.lines().filter_map(|l| l.trim_start().strip_prefix("mtllib ").map(|name| dir.join(name.trim()))).collect()
-}
-
 /// tobj 4.0.5 panics on an MTL colour with fewer than three numbers (found by fuzzing);
 /// this check turns that into an error with the line, before tobj reads the file.
-fn check_mtl_colours(mtl_files: &[PathBuf]) -> Result<()> {
-    for mtl in mtl_files {
-        let Ok(bytes) = std::fs::read(mtl) else { continue };
-        for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
-            let mut words = l.split_whitespace();
-            if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
-                && words.count() < 3
-            {
-                bail!("{}:{}: {key} needs three numbers (r g b)", mtl.display(), n + 1);
-            }
+fn check_mtl_colours(mtl: &Path) -> Result<()> {
+    let Ok(bytes) = std::fs::read(mtl) else { return Ok(()) };
+    for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
+        let mut words = l.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+            && words.count() < 3
+        {
+            bail!("{}:{}: {key} needs three numbers (r g b)", mtl.display(), n + 1);
         }
     }
     Ok(())
@@ -112,7 +104,7 @@ struct Loaded {
     models: Vec<tobj::Model>,
     /// Its MTL's materials, or why they could not be read.
     materials: Result<Vec<tobj::Material>, tobj::LoadError>,
-    /// The MTL files its `mtllib` lines name, read from it once.
+    /// The MTL files its `mtllib` lines name, as tobj asked for them.
     mtl_files: Vec<PathBuf>,
 }
 
@@ -123,11 +115,32 @@ fn read(path: &Path) -> Result<Loaded> {
     if let (Ok(meta), Some(available)) = (std::fs::metadata(path), available_memory()) {
         check_fits(path, meta.len(), available)?;
     }
-    let mtl_files = mtl_files(path);
-    check_mtl_colours(&mtl_files)?;
-    // A last guard for inputs that make tobj itself panic: an error, never a crash.
-    let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &LOAD_OPTIONS))
+    // tobj's own loader for each `mtllib`, as `tobj::load_obj` has it (the name beside the
+    // OBJ), with the MTL's colours checked first and the files it names kept: so they are
+    // read by tobj's rules, without a second pass over the OBJ.
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let (mtl_files, colour_error) = (RefCell::new(Vec::new()), RefCell::new(None));
+    let load_mtl = |name: &Path| {
+        let mtl = dir.join(name);
+        let loaded = match check_mtl_colours(&mtl) {
+            Ok(()) => tobj::load_mtl(&mtl),
+            Err(e) => {
+                colour_error.borrow_mut().get_or_insert(e);
+                Err(tobj::LoadError::MaterialParseError)
+            }
+        };
+        mtl_files.borrow_mut().push(mtl);
+        loaded
+    };
+    let file = std::fs::File::open(path).map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
+    // A last guard for inputs that make tobj itself panic: an error, never a crash. (After a
+    // panic the cells above are dropped unread.)
+    let loaded = std::panic::catch_unwind(AssertUnwindSafe(|| tobj::load_obj_buf(&mut BufReader::new(file), &LOAD_OPTIONS, load_mtl)))
         .map_err(|_| anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display()))?;
+    if let Some(e) = colour_error.into_inner() {
+        return Err(e);
+    }
+    let mtl_files = mtl_files.into_inner();
     let (models, materials) = loaded.map_err(|e| match std::fs::read(path).ok().and_then(|text| locate_error(&text)) {
         Some((line, expected)) => anyhow!("{}:{line}: {expected} (tobj: {e})", path.display()),
         None => anyhow!("{}: not a readable OBJ ({e})", path.display()),
