@@ -21,7 +21,10 @@ fn main() -> anyhow::Result<()> {
     let only: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
     let dir = Path::new("scenes/bench");
     generate_meshes(&dir.join("generated"), &only)?;
-    println!("{:<8} {:<8} {:>9} {:>7} {:>9} {:>9} {:>8} {:>12} {:>12}", "scene", "variant", "rays", "shadow", "render s", "tracing s", "tracing", "ns a ray", "rest ns/hit");
+    println!(
+        "{:<8} {:<8} {:>9} {:>7} {:>9} {:>9} {:>8} {:>12} {:>12}",
+        "scene", "variant", "rays", "shadow", "render s", "tracing s", "tracing", "ns a ray", "rest ns/hit"
+    );
     for (name, file) in SCENES.iter().filter(|(n, _)| only.is_empty() || only.iter().any(|o| o == n)) {
         for (variant, defs) in [("lambert", &[][..]), ("glossy", &GLOSSY[..])] {
             let overrides = parse_overrides(defs.iter().map(|d| d.to_string()).chain([format!("render.spp={SPP}")]))?;

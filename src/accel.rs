@@ -90,7 +90,8 @@ impl Node {
 
     /// Slot `slot`'s box.
     fn child_box(&self, slot: usize) -> Aabb {
-        let corner = |from: usize| Vec3A::new(self.bounds[from][slot], self.bounds[from + 1][slot], self.bounds[from + 2][slot]);
+        let corner =
+            |from: usize| Vec3A::new(self.bounds[from][slot], self.bounds[from + 1][slot], self.bounds[from + 2][slot]);
         Aabb::new(corner(0), corner(3))
     }
 
@@ -136,7 +137,8 @@ impl Bvh4 {
         }
         let mut count = vec![0u32; nodes2.len()];
         for &i in preorder.iter().rev() {
-            count[i] = if nodes2[i].is_leaf() { nodes2[i].prim_count } else { children(i).iter().map(|&c| count[c]).sum() };
+            count[i] =
+                if nodes2[i].is_leaf() { nodes2[i].prim_count } else { children(i).iter().map(|&c| count[c]).sum() };
         }
         let mut gathered = Vec::with_capacity(leaf_size);
         let mut make_leaf = |group: &[usize], leaf: &mut dyn FnMut(&[u32]) -> u32| {
@@ -166,7 +168,8 @@ impl Bvh4 {
             for k in sorted {
                 let aabb = *nodes2[k].aabb();
                 let fits = |(n, bin, _): &&mut (u32, Aabb, Vec<usize>)| {
-                    (*n + count[k]) as usize <= leaf_size && bin.union(&aabb).half_area() <= merge_area * (bin.half_area() + aabb.half_area())
+                    (*n + count[k]) as usize <= leaf_size
+                        && bin.union(&aabb).half_area() <= merge_area * (bin.half_area() + aabb.half_area())
                 };
                 match bins.iter_mut().find(|b| fits(b)) {
                     Some((n, bin, group)) => {
@@ -192,7 +195,8 @@ impl Bvh4 {
             depth_max = depth_max.max(depth);
             // Open subtrees too big for a leaf, largest area first, while the children still
             // fit in four slots (skipping those whose opening would not).
-            let (mut big, mut small): (Vec<usize>, Vec<usize>) = children(i).into_iter().partition(|&k| count[k] as usize > leaf_size);
+            let (mut big, mut small): (Vec<usize>, Vec<usize>) =
+                children(i).into_iter().partition(|&k| count[k] as usize > leaf_size);
             let mut leaves = pack(&small);
             let mut tried = Vec::new();
             loop {
@@ -213,7 +217,17 @@ impl Bvh4 {
                 }
                 (big, small, leaves) = (big2, small2, leaves2);
             }
-            let mut node = Node { bounds: [Vec4::INFINITY, Vec4::INFINITY, Vec4::INFINITY, Vec4::NEG_INFINITY, Vec4::NEG_INFINITY, Vec4::NEG_INFINITY], child: [EMPTY; 4] };
+            let mut node = Node {
+                bounds: [
+                    Vec4::INFINITY,
+                    Vec4::INFINITY,
+                    Vec4::INFINITY,
+                    Vec4::NEG_INFINITY,
+                    Vec4::NEG_INFINITY,
+                    Vec4::NEG_INFINITY,
+                ],
+                child: [EMPTY; 4],
+            };
             let groups = big.iter().map(std::slice::from_ref).chain(leaves.iter().map(Vec::as_slice));
             for (slot, group) in groups.enumerate() {
                 for &k in group {
@@ -393,7 +407,13 @@ trait Packet: Sized {
     fn prepare(ray: &geometry::Ray) -> Self::Prepared;
     /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`). Unused lanes
     /// repeat the last primitive, so they are never nearer than it and need no mask.
-    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, prepared: &Self::Prepared, tmax: f32) -> Option<(usize, f32, Vec2)>;
+    fn intersect(
+        &self,
+        positions: &[Vec3],
+        ray: &geometry::Ray,
+        prepared: &Self::Prepared,
+        tmax: f32,
+    ) -> Option<(usize, f32, Vec2)>;
 }
 
 /// Mesh triangles merge whatever the areas: neighbours in a mesh are small beside the mesh,
@@ -421,7 +441,13 @@ impl Packet for Triangle4 {
         geometry::Shear::new(ray)
     }
     #[inline(always)]
-    fn intersect(&self, positions: &[Vec3], ray: &geometry::Ray, shear: &geometry::Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    fn intersect(
+        &self,
+        positions: &[Vec3],
+        ray: &geometry::Ray,
+        shear: &geometry::Shear,
+        tmax: f32,
+    ) -> Option<(usize, f32, Vec2)> {
         Triangle4::intersect(self, positions, ray, shear, tmax)
     }
 }
@@ -481,7 +507,14 @@ impl<P: Packet> Packed<P> {
     /// all at once than through a tree, whose every node a ray from inside enters: they go in
     /// one leaf when the surface area heuristic says so (`Bvh4::sah_cost`; the Cornell box's 16
     /// quads: 5.0 tests through the tree against 4 packets, 7 % fewer instructions in a render).
-    fn build(primitives: &[Primitive], groups: &[u32], index: &[u32], data: &[P::Lane], positions: Vec<Vec3>, order: &mut Vec<u32>) -> Self {
+    fn build(
+        primitives: &[Primitive],
+        groups: &[u32],
+        index: &[u32],
+        data: &[P::Lane],
+        positions: Vec<Vec3>,
+        order: &mut Vec<u32>,
+    ) -> Self {
         let kind: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let group = |k: u32| groups[index[k as usize] as usize];
         let bvh2 = build_bvh2(&kind);
@@ -490,7 +523,8 @@ impl<P: Packet> Packed<P> {
         if (1..=4 * LEAF_MAX).contains(&kind.len()) {
             let mut by_group: Vec<u32> = (0..kind.len() as u32).map(group).collect();
             by_group.sort_unstable();
-            let one_leaf: usize = by_group.chunk_by(|a, b| P::MIXES_GROUPS || a == b).map(|run| run.len().div_ceil(4)).sum();
+            let one_leaf: usize =
+                by_group.chunk_by(|a, b| P::MIXES_GROUPS || a == b).map(|run| run.len().div_ceil(4)).sum();
             if one_leaf <= LEAF_MAX && (one_leaf as f32) < packed.bvh.sah_cost() {
                 (packed, numbered) = Self::pack(&bvh2, kind.len(), f32::INFINITY, &group, index, data, base);
             }
@@ -501,7 +535,15 @@ impl<P: Packet> Packed<P> {
 
     /// `build`'s packing under the 4-wide collapse with `leaf_size` and `merge_area`: the
     /// packets, numbered from `base`, and their primitives' input indices in that order.
-    fn pack(bvh2: &Bvh2, leaf_size: usize, merge_area: f32, group: &dyn Fn(u32) -> u32, index: &[u32], data: &[P::Lane], base: u32) -> (Self, Vec<u32>) {
+    fn pack(
+        bvh2: &Bvh2,
+        leaf_size: usize,
+        merge_area: f32,
+        group: &dyn Fn(u32) -> u32,
+        index: &[u32],
+        data: &[P::Lane],
+        base: u32,
+    ) -> (Self, Vec<u32>) {
         let (mut packets, mut info, mut order) = (Vec::new(), Vec::new(), Vec::new());
         let mut lane_groups = Vec::new();
         let mut leaf_prims = Vec::with_capacity(leaf_size);
@@ -510,7 +552,9 @@ impl<P: Packet> Packed<P> {
             leaf_prims.extend_from_slice(leaf);
             leaf_prims.sort_by_key(|&k| group(k));
             let start = packets.len();
-            for run in leaf_prims.chunk_by(|&a, &b| P::MIXES_GROUPS || group(a) == group(b)).flat_map(|run| run.chunks(4)) {
+            for run in
+                leaf_prims.chunk_by(|&a, &b| P::MIXES_GROUPS || group(a) == group(b)).flat_map(|run| run.chunks(4))
+            {
                 info.push(PacketInfo { first: base + order.len() as u32, group: group(run[0]) });
                 if P::MIXES_GROUPS {
                     lane_groups.extend(run.iter().map(|&k| group(k)));
@@ -527,7 +571,11 @@ impl<P: Packet> Packed<P> {
     /// The group of lane `lane` of packet `packet`.
     fn group(&self, packet: u32, lane: u8) -> u32 {
         let info = self.info[packet as usize];
-        if P::MIXES_GROUPS { self.groups[(info.first - self.info[0].first) as usize + lane as usize] } else { info.group }
+        if P::MIXES_GROUPS {
+            self.groups[(info.first - self.info[0].first) as usize + lane as usize]
+        } else {
+            info.group
+        }
     }
 
     /// The nearest hit closer than `t_best`, as (packet, lane, uv), shortening `t_best`.
@@ -555,7 +603,9 @@ impl<P: Packet> Packed<P> {
         self.bvh.traverse(r, &mut { tmax }, |code, t| {
             let prepared = prepared.get_or_insert_with(|| P::prepare(ray));
             let (first, count) = leaf_range(code);
-            hit = self.packets[first..first + count].iter().any(|p| p.intersect(&self.positions, ray, prepared, *t).is_some());
+            hit = self.packets[first..first + count]
+                .iter()
+                .any(|p| p.intersect(&self.positions, ray, prepared, *t).is_some());
             hit
         });
         hit
@@ -599,7 +649,11 @@ pub struct Vertices {
 impl Vertices {
     /// Each triangle among `primitives` with three vertices of its own.
     pub fn unshared(primitives: &[Primitive]) -> Self {
-        let positions: Vec<Vec3> = primitives.iter().filter_map(|p| if let Primitive::Triangle(v) = p { Some(*v) } else { None }).flatten().collect();
+        let positions: Vec<Vec3> = primitives
+            .iter()
+            .filter_map(|p| if let Primitive::Triangle(v) = p { Some(*v) } else { None })
+            .flatten()
+            .collect();
         let index = (0..positions.len() as u32 / 3).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
         Vertices { positions, index }
     }
@@ -656,7 +710,9 @@ impl Accel {
     pub fn build(primitives: &[Primitive], groups: &[u32], vertices: Vertices) -> (Self, Vec<u32>) {
         let start = Instant::now();
         let mut order = Vec::with_capacity(primitives.len());
-        let of_kind = |is: fn(&Primitive) -> bool| -> Vec<u32> { (0..primitives.len() as u32).filter(|&i| is(&primitives[i as usize])).collect() };
+        let of_kind = |is: fn(&Primitive) -> bool| -> Vec<u32> {
+            (0..primitives.len() as u32).filter(|&i| is(&primitives[i as usize])).collect()
+        };
         let index = of_kind(|p| matches!(p, Primitive::Triangle(_)));
         assert_eq!(index.len(), vertices.index.len(), "one vertex triple per triangle");
         let n = vertices.positions.len();
@@ -664,7 +720,13 @@ impl Accel {
         let triangles = Packed::build(primitives, groups, &index, &vertices.index, vertices.positions, &mut order);
         let quads_from = order.len() as u32;
         let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) = (primitives.iter().enumerate())
-            .filter_map(|(i, p)| if let Primitive::Quad { corner, edge1, edge2 } = *p { Some((i as u32, [corner, edge1, edge2])) } else { None })
+            .filter_map(|(i, p)| {
+                if let Primitive::Quad { corner, edge1, edge2 } = *p {
+                    Some((i as u32, [corner, edge1, edge2]))
+                } else {
+                    None
+                }
+            })
             .unzip();
         let quads = Packed::build(primitives, groups, &index, &data, Vec::new(), &mut order);
         let analytic_from = order.len() as u32;
@@ -747,7 +809,10 @@ impl Accel {
     #[inline(always)]
     pub fn hit(&self, isect: &Intersection, o: Vec3, d: Vec3) -> Hit {
         match isect.slot {
-            Slot::Triangle { packet, lane } => geometry::triangle_hit(self.triangles.packets[packet as usize].triangle(&self.triangles.positions, lane as usize), isect.uv),
+            Slot::Triangle { packet, lane } => geometry::triangle_hit(
+                self.triangles.packets[packet as usize].triangle(&self.triangles.positions, lane as usize),
+                isect.uv,
+            ),
             Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(lane as usize, isect.uv),
             Slot::Analytic(i) => self.analytic[i as usize].hit(o, d, isect.t),
         }
@@ -757,7 +822,9 @@ impl Accel {
     /// intersection found; none for other shapes.
     pub fn vertex_index(&self, isect: &Intersection) -> Option<[u32; 3]> {
         match isect.slot {
-            Slot::Triangle { packet, lane } => Some(self.triangles.packets[packet as usize].vertex_index(lane as usize)),
+            Slot::Triangle { packet, lane } => {
+                Some(self.triangles.packets[packet as usize].vertex_index(lane as usize))
+            }
             _ => None,
         }
     }
@@ -790,7 +857,10 @@ impl Accel {
 
     /// Every primitive, by number.
     pub fn primitives(&self) -> impl Iterator<Item = Primitive> + '_ {
-        self.triangles.primitives(self.quads_from).chain(self.quads.primitives(self.analytic_from)).chain(self.analytic.iter().copied())
+        self.triangles
+            .primitives(self.quads_from)
+            .chain(self.quads.primitives(self.analytic_from))
+            .chain(self.analytic.iter().copied())
     }
 
     pub fn primitive_count(&self) -> usize {
@@ -836,7 +906,8 @@ mod tests {
         assert!(accel.intersect(Vec3::ZERO, Vec3::Z, f32::MAX).is_none());
         // -0.0 components, along every axis.
         for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
-            let (accel, _) = Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0], Vertices::default());
+            let (accel, _) =
+                Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0], Vertices::default());
             assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
             assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
         }
@@ -845,7 +916,12 @@ mod tests {
     /// Brute force over `prims`: the nearest t in (0, tmax) and which primitive.
     fn nearest(prims: &[Primitive], o: Vec3, d: Vec3, tmax: f32) -> Option<(usize, f32)> {
         let ray = geometry::Ray::new(o, d);
-        prims.iter().enumerate().map(|(i, p)| (i, p.intersect(&ray, 0.0, tmax))).filter(|&(_, t)| t < tmax).min_by(|a, b| a.1.total_cmp(&b.1))
+        prims
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i, p.intersect(&ray, 0.0, tmax)))
+            .filter(|&(_, t)| t < tmax)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
     /// Random triangles in fans of up to four about a shared hub vertex (so that triangles
@@ -869,7 +945,11 @@ mod tests {
             positions.push(hub + v() * 0.3);
             prims.push(Primitive::Triangle(vertices.index[k].map(|i| positions[i as usize])));
         }
-        prims.push(Primitive::Quad { corner: Vec3::new(-5.0, -4.5, -5.0), edge1: Vec3::X * 10.0, edge2: Vec3::Z * 10.0 });
+        prims.push(Primitive::Quad {
+            corner: Vec3::new(-5.0, -4.5, -5.0),
+            edge1: Vec3::X * 10.0,
+            edge2: Vec3::Z * 10.0,
+        });
         // Small quads side by side, which share packets across groups.
         for k in 0..6 {
             let corner = Vec3::new(-3.0 + k as f32 * 0.7, 3.0, v().z);
@@ -901,7 +981,10 @@ mod tests {
             assert!(accel.primitives().zip(&order).all(|(p, &j)| p == prims[j as usize]), "numbering follows `order`");
             let rebuilt = accel.vertices();
             assert_eq!((&rebuilt.positions, rebuilt.index.len()), (&vertices.positions, triangles));
-            assert!(rebuilt.index.iter().zip(&order).all(|(v, &j)| *v == vertices.index[j as usize]), "triangles keep their vertices");
+            assert!(
+                rebuilt.index.iter().zip(&order).all(|(v, &j)| *v == vertices.index[j as usize]),
+                "triangles keep their vertices"
+            );
             let (mut hits, mut blocked) = (0, 0);
             for _ in 0..4000 {
                 let o = Vec3::new(rng.random(), rng.random(), rng.random()) * 12.0 - 6.0;
@@ -924,7 +1007,11 @@ mod tests {
                 blocked += shadow as u32;
             }
             assert!(hits > 400 && blocked == hits, "{triangles} triangles: {hits} hits");
-            assert!(accel.quads.packets.len() < 7, "the 7 quads of 3 groups share packets: {}", accel.quads.packets.len());
+            assert!(
+                accel.quads.packets.len() < 7,
+                "the 7 quads of 3 groups share packets: {}",
+                accel.quads.packets.len()
+            );
         }
     }
 
@@ -952,14 +1039,19 @@ mod tests {
             walls.push(Primitive::Quad { corner, edge1: e1, edge2: e2 });
         }
         let scattered: Vec<Primitive> = (0..16)
-            .map(|k| Primitive::Quad { corner: Vec3::new((k % 4) as f32 * 10.0, 0.0, (k / 4) as f32 * 10.0), edge1: Vec3::X, edge2: Vec3::Z })
+            .map(|k| Primitive::Quad {
+                corner: Vec3::new((k % 4) as f32 * 10.0, 0.0, (k / 4) as f32 * 10.0),
+                edge1: Vec3::X,
+                edge2: Vec3::Z,
+            })
             .collect();
         for (prims, one_leaf) in [(walls, true), (scattered, false)] {
             let (accel, order) = Accel::build(&prims, &vec![0; prims.len()], Vertices::default());
             assert_eq!(accel.quads.bvh.root & LEAF != 0, one_leaf, "root {:x}", accel.quads.bvh.root);
             let mut hits = 0;
             for _ in 0..4000 {
-                let [a, b, c] = std::array::from_fn(|_| Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0);
+                let [a, b, c] =
+                    std::array::from_fn(|_| Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0);
                 let (o, d) = if one_leaf {
                     (a * 0.9, b.normalize())
                 } else {
@@ -970,7 +1062,11 @@ mod tests {
                     (o, (at - o).normalize())
                 };
                 let expected = nearest(&prims, o, d, f32::INFINITY);
-                assert_eq!(accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)), expected, "{o} {d}");
+                assert_eq!(
+                    accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)),
+                    expected,
+                    "{o} {d}"
+                );
                 assert_eq!(accel.occluded(o, d, f32::INFINITY), expected.is_some(), "{o} {d}");
                 hits += expected.is_some() as u32;
             }
@@ -1017,10 +1113,14 @@ mod tests {
         let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
         let mut hits = 0;
         for _ in 0..2000 {
-            let o = Vec3::new(rng.random::<f32>() - 0.5, rng.random::<f32>() - 0.5, rng.random::<f32>() * 6.0 - 1.0) * Vec3::new(4.0, 4.0, 1.0);
+            let o = Vec3::new(rng.random::<f32>() - 0.5, rng.random::<f32>() - 0.5, rng.random::<f32>() * 6.0 - 1.0)
+                * Vec3::new(4.0, 4.0, 1.0);
             let d = (Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0).normalize();
             let expected = nearest(&prims, o, d, f32::INFINITY);
-            assert_eq!(accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)), expected);
+            assert_eq!(
+                accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)),
+                expected
+            );
             assert_eq!(accel.occluded(o, d, f32::INFINITY), expected.is_some());
             hits += expected.is_some() as u32;
         }

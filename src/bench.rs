@@ -8,8 +8,8 @@
 use crate::accel::{Accel, Vertices};
 use crate::geometry::{Primitive, bounds_of};
 use crate::integrator::Tracer;
-use crate::sampler::{Sampler, SamplerKind};
 use crate::render::{self, Options};
+use crate::sampler::{Sampler, SamplerKind};
 use crate::sampling::sample_cosine_hemisphere;
 use crate::scene::{Scene, parse_overrides};
 use crate::shading::Frame;
@@ -80,7 +80,9 @@ fn write_missing_sphere(path: &Path, segments: u32, bump: f64) -> Result<bool> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    crate::output::write_atomically(path, |tmp| write_sphere_obj(tmp, segments, bump).with_context(|| format!("cannot write {}", path.display())))?;
+    crate::output::write_atomically(path, |tmp| {
+        write_sphere_obj(tmp, segments, bump).with_context(|| format!("cannot write {}", path.display()))
+    })?;
     Ok(true)
 }
 
@@ -142,7 +144,8 @@ pub fn primary_rays(scene: &Scene, spp: u32) -> Vec<Ray> {
         for y in y0..y0 + h {
             for x in x0..x0 + w {
                 for k in 0..spp {
-                    let mut sampler = Sampler::new(SamplerKind::Independent, 1, (y * s.width + x) as u64, k as u64, spp);
+                    let mut sampler =
+                        Sampler::new(SamplerKind::Independent, 1, (y * s.width + x) as u64, k as u64, spp);
                     let d = scene.camera.direction(Vec2::new(x as f32, y as f32) + sampler.get2(), s.width, s.height);
                     rays.push(Ray { o: scene.camera.position, d, tmax: f32::INFINITY });
                 }
@@ -213,7 +216,13 @@ pub fn trace_rays(accel: &Accel, rays: &[Ray], shadow: bool, threads: usize, rep
                 .map(|chunk| {
                     chunk
                         .iter()
-                        .filter(|r| if shadow { accel.occluded(r.o, r.d, r.tmax) } else { accel.intersect(r.o, r.d, r.tmax).is_some() })
+                        .filter(|r| {
+                            if shadow {
+                                accel.occluded(r.o, r.d, r.tmax)
+                            } else {
+                                accel.intersect(r.o, r.d, r.tmax).is_some()
+                            }
+                        })
                         .count()
                 })
                 .sum()
@@ -249,7 +258,12 @@ pub fn path_trace(scene: &Scene, threads: usize) -> Result<PathRate> {
     let rendered = render::render(scene, Options { threads: Some(threads), ..Options::default() }, &|_| {})?;
     let f = &rendered.film;
     let samples = f.width as f64 * f.height as f64 * f.spp as f64;
-    Ok(PathRate { seconds: rendered.seconds, samples_per_second: samples / rendered.seconds, rays_per_second: f.rays as f64 / rendered.seconds, busy: rendered.busy })
+    Ok(PathRate {
+        seconds: rendered.seconds,
+        samples_per_second: samples / rendered.seconds,
+        rays_per_second: f.rays as f64 / rendered.seconds,
+        busy: rendered.busy,
+    })
 }
 
 /// A 1-thread render's time split into its tracing and the rest (hit points, shading, light
@@ -342,17 +356,22 @@ pub fn dump(scene: &Scene, rays: &[Ray], triangles_path: &Path, rays_path: &Path
         match p {
             Primitive::Triangle(v) => tris.extend(v.iter().flat_map(|v| v.to_array())),
             Primitive::Quad { corner, edge1, edge2 } => {
-                for v in [corner, corner + edge1, corner + edge1 + edge2, corner, corner + edge1 + edge2, corner + edge2] {
+                for v in
+                    [corner, corner + edge1, corner + edge1 + edge2, corner, corner + edge1 + edge2, corner + edge2]
+                {
                     tris.extend(v.to_array());
                 }
             }
             Primitive::Sphere { .. } | Primitive::Cylinder { .. } => {}
         }
     }
-    let ray_floats: Vec<f32> = rays.iter().flat_map(|r| [r.o.x, r.o.y, r.o.z, r.d.x, r.d.y, r.d.z, r.tmax.min(f32::MAX)]).collect();
+    let ray_floats: Vec<f32> =
+        rays.iter().flat_map(|r| [r.o.x, r.o.y, r.o.z, r.d.x, r.d.y, r.d.z, r.tmax.min(f32::MAX)]).collect();
     for (path, data) in [(triangles_path, &tris), (rays_path, &ray_floats)] {
         let bytes: Vec<u8> = data.iter().flat_map(|x| x.to_le_bytes()).collect();
-        crate::output::write_atomically(path, |tmp| std::fs::write(tmp, &bytes).with_context(|| format!("cannot write {}", path.display())))?;
+        crate::output::write_atomically(path, |tmp| {
+            std::fs::write(tmp, &bytes).with_context(|| format!("cannot write {}", path.display()))
+        })?;
     }
     Ok(())
 }
@@ -436,8 +455,10 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         let load_seconds = start.elapsed().as_secs_f64();
         let s = scene.settings;
         progress(&format!("{name}: BVH builds"));
-        let (primitives, vertices): (Vec<Primitive>, Vertices) = (scene.accel.primitives().collect(), scene.accel.vertices());
-        let (build_1, build_all) = (build_seconds(&primitives, &vertices, 1, 3)?, build_seconds(&primitives, &vertices, plan.threads, 3)?);
+        let (primitives, vertices): (Vec<Primitive>, Vertices) =
+            (scene.accel.primitives().collect(), scene.accel.vertices());
+        let (build_1, build_all) =
+            (build_seconds(&primitives, &vertices, 1, 3)?, build_seconds(&primitives, &vertices, plan.threads, 3)?);
         progress(&format!("{name}: ray batches"));
         let primary = primary_rays(&scene, plan.rays_spp);
         let (bounce, shadow) = secondary_rays(&scene, &primary);
@@ -484,7 +505,8 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             memory_bytes,
             bvh_nodes,
             packets,
-            bytes_per_triangle: (scene.triangles * 2 > scene.accel.primitive_count()).then(|| memory_bytes as f64 / scene.triangles as f64),
+            bytes_per_triangle: (scene.triangles * 2 > scene.accel.primitive_count())
+                .then(|| memory_bytes as f64 / scene.triangles as f64),
             coherent,
             incoherent,
             incoherent_1_thread,
@@ -568,16 +590,27 @@ pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> 
     let big = plan.dir.join("big.toml");
     let text = std::fs::read_to_string(&big).with_context(|| format!("cannot read {}", big.display()))?;
     for segments in GROWTH_SEGMENTS {
-        let file = MESHES.iter().find(|m| m.scene == "big" && m.segments == segments).map_or(format!("bumpy-{segments}.obj"), |m| m.file.to_string());
+        let file = MESHES
+            .iter()
+            .find(|m| m.scene == "big" && m.segments == segments)
+            .map_or(format!("bumpy-{segments}.obj"), |m| m.file.to_string());
         write_missing_sphere(&generated.join(&file), segments, BIG_BUMP)?;
         progress(&format!("growth: {file}"));
-        let scene = Scene::parse(&text.replace("generated/bumpy-2m.obj", &format!("generated/{file}")), &big, &spp_override)?;
+        let scene =
+            Scene::parse(&text.replace("generated/bumpy-2m.obj", &format!("generated/{file}")), &big, &spp_override)?;
         points.push(measure(format!("big/{file}"), &scene)?);
     }
     let bunny = plan.dir.join("bunny.toml");
     for side in GROWTH_SIDES {
         progress(&format!("growth: bunny at {side}²"));
-        let scene = Scene::load(&bunny, &parse_overrides([format!("film.width={side}"), format!("film.height={side}"), format!("render.spp={spp}")])?)?;
+        let scene = Scene::load(
+            &bunny,
+            &parse_overrides([
+                format!("film.width={side}"),
+                format!("film.height={side}"),
+                format!("render.spp={spp}"),
+            ])?,
+        )?;
         points.push(measure("bunny".into(), &scene)?);
     }
     Ok(points)
@@ -592,7 +625,8 @@ mod tests {
     #[test]
     fn the_split_replays_every_ray_the_render_traces() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench/cornell.toml");
-        let scene = Scene::load(&path, &parse_overrides(["film.width=16", "film.height=16", "render.spp=2"]).unwrap()).unwrap();
+        let scene =
+            Scene::load(&path, &parse_overrides(["film.width=16", "film.height=16", "render.spp=2"]).unwrap()).unwrap();
         let split = tracing_split(&scene, 1);
         let rendered = render::render(&scene, Options { threads: Some(1), ..Options::default() }, &|_| {}).unwrap();
         assert_eq!(split.rays as u64, rendered.film.rays);

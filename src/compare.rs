@@ -110,7 +110,8 @@ pub fn compare(a: &Image, b: &Image, noise: Option<Noise>) -> Result<Comparison,
         return Err("a variance image differs in size from the images".into());
     }
     let n = a.rgb.len() as f64;
-    let (mut sum_a, mut sum_b, mut se, mut rel, mut max_error) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0f64);
+    let (mut sum_a, mut sum_b, mut se, mut rel, mut max_error) =
+        (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0f64);
     for (pa, pb) in a.rgb.iter().zip(&b.rgb) {
         let (pa, pb) = (pa.as_dvec3(), pb.as_dvec3());
         if !pa.is_finite() || !pb.is_finite() {

@@ -53,11 +53,20 @@ pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> (f64, f64, f64) {
 
 /// Renders the scene (at the reference's resolution, seed `seed`) for each strategy, sampler
 /// (none named: the scene's own) and spp.
-pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, strategies: &[&str], samplers: &[&str], spps: &[u32], seed: u64) -> Result<Vec<Point>> {
+pub fn converge(
+    scene_path: &Path,
+    overrides: &[String],
+    reference: &Image,
+    strategies: &[&str],
+    samplers: &[&str],
+    spps: &[u32],
+    seed: u64,
+) -> Result<Vec<Point>> {
     let text = std::fs::read_to_string(scene_path).with_context(|| format!("cannot read {}", scene_path.display()))?;
     let mut points = Vec::new();
     // No samplers named: the scene's own.
-    let choices: Vec<Option<&str>> = if samplers.is_empty() { vec![None] } else { samplers.iter().map(|&s| Some(s)).collect() };
+    let choices: Vec<Option<&str>> =
+        if samplers.is_empty() { vec![None] } else { samplers.iter().map(|&s| Some(s)).collect() };
     for &strategy in strategies {
         for &sampler in &choices {
             let label = match sampler {
@@ -81,8 +90,19 @@ pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, stra
                 let scene = Scene::parse(&text, scene_path, &all)?;
                 let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
                 let (rel_mse, rmse, p999) = errors(&rendered.film.mean(), &reference.rgb);
-                let (strategy, sampler, label) = (strategy.to_string(), scene.settings.sampler.name().to_string(), label.clone());
-                points.push(Point { strategy, sampler, label, spp, seconds: rendered.seconds, rays: rendered.film.rays, rel_mse, rmse, p999 });
+                let (strategy, sampler, label) =
+                    (strategy.to_string(), scene.settings.sampler.name().to_string(), label.clone());
+                points.push(Point {
+                    strategy,
+                    sampler,
+                    label,
+                    spp,
+                    seconds: rendered.seconds,
+                    rays: rendered.film.rays,
+                    rel_mse,
+                    rmse,
+                    p999,
+                });
             }
         }
     }
@@ -92,9 +112,22 @@ pub fn converge(scene_path: &Path, overrides: &[String], reference: &Image, stra
 pub fn write_csv(path: &Path, points: &[Point]) -> Result<()> {
     let mut csv = String::from("strategy,sampler,spp,seconds,rays,rel_mse,rmse,p999_error,efficiency\n");
     for p in points {
-        csv += &format!("{},{},{},{:.6},{},{:.6e},{:.6e},{:.6e},{:.6e}\n", p.strategy, p.sampler, p.spp, p.seconds, p.rays, p.rel_mse, p.rmse, p.p999, p.efficiency());
+        csv += &format!(
+            "{},{},{},{:.6},{},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+            p.strategy,
+            p.sampler,
+            p.spp,
+            p.seconds,
+            p.rays,
+            p.rel_mse,
+            p.rmse,
+            p.p999,
+            p.efficiency()
+        );
     }
-    crate::output::write_atomically(path, |tmp| std::fs::write(tmp, csv).with_context(|| format!("cannot write {}", path.display())))
+    crate::output::write_atomically(path, |tmp| {
+        std::fs::write(tmp, csv).with_context(|| format!("cannot write {}", path.display()))
+    })
 }
 
 /// The efficiency of each curve (strategy, or strategy and sampler) at its largest sample count.
@@ -114,17 +147,25 @@ pub fn write_chart(png: &Path, svg: &Path, title: &str, points: &[Point]) -> Res
     crate::plot::register_font()?;
     const SIZE: (u32, u32) = (900, 600);
     let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    draw_chart(BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area(), title, points).map_err(|e| anyhow!("drawing the chart failed: {e}"))?;
+    draw_chart(BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area(), title, points)
+        .map_err(|e| anyhow!("drawing the chart failed: {e}"))?;
     crate::output::write_atomically(png, |tmp| {
         image::save_buffer_with_format(tmp, &pixels, SIZE.0, SIZE.1, image::ColorType::Rgb8, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", png.display()))
     })?;
     let mut text = String::new();
-    draw_chart(SVGBackend::with_string(&mut text, SIZE).into_drawing_area(), title, points).map_err(|e| anyhow!("drawing the chart failed: {e}"))?;
-    crate::output::write_atomically(svg, |tmp| std::fs::write(tmp, &text).with_context(|| format!("cannot write {}", svg.display())))
+    draw_chart(SVGBackend::with_string(&mut text, SIZE).into_drawing_area(), title, points)
+        .map_err(|e| anyhow!("drawing the chart failed: {e}"))?;
+    crate::output::write_atomically(svg, |tmp| {
+        std::fs::write(tmp, &text).with_context(|| format!("cannot write {}", svg.display()))
+    })
 }
 
-fn draw_chart<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, title: &str, points: &[Point]) -> Result<(), Box<dyn std::error::Error>>
+fn draw_chart<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    points: &[Point],
+) -> Result<(), Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
@@ -149,7 +190,8 @@ where
     let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
     for (k, (name, eff)) in final_efficiency(points).into_iter().enumerate() {
         let colour = colours[k % colours.len()];
-        let curve: Vec<(f64, f64)> = finite.iter().filter(|p| p.label == name).map(|p| (p.seconds, p.rel_mse)).collect();
+        let curve: Vec<(f64, f64)> =
+            finite.iter().filter(|p| p.label == name).map(|p| (p.seconds, p.rel_mse)).collect();
         chart
             .draw_series(LineSeries::new(curve.clone(), colour.stroke_width(2)))?
             .label(format!("{name}: efficiency {eff:.3e}"))

@@ -47,7 +47,8 @@ impl Distribution1D {
     pub fn sample_discrete(&self, u: f32) -> (usize, f32) {
         let i = self.cdf.partition_point(|&c| c <= u).saturating_sub(1).min(self.len() - 1);
         let width = self.cdf[i + 1] - self.cdf[i];
-        let remapped = if width > 0.0 { ((u - self.cdf[i]) / width).clamp(0.0, crate::sampling::ONE_MINUS_EPSILON) } else { 0.5 };
+        let remapped =
+            if width > 0.0 { ((u - self.cdf[i]) / width).clamp(0.0, crate::sampling::ONE_MINUS_EPSILON) } else { 0.5 };
         (i, remapped)
     }
 

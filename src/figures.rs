@@ -82,13 +82,48 @@ pub struct Reference {
 pub const REFERENCES: &[Reference] = &[
     Reference { name: "fig1", path: FIGURES[0].path, text: FIGURES[0].text, overrides: &[], width: 64, height: 64 },
     Reference { name: "fig2", path: FIGURES[1].path, text: FIGURES[1].text, overrides: &[], width: 96, height: 72 },
-    Reference { name: "fig3-near-normal", path: FIGURES[2].path, text: FIGURES[2].text, overrides: &[], width: 48, height: 48 },
-    Reference { name: "fig3-45", path: FIGURES[2].path, text: FIGURES[2].text, overrides: FIGURES[2].views[1].overrides, width: 48, height: 48 },
-    Reference { name: "fig3-grazing", path: FIGURES[2].path, text: FIGURES[2].text, overrides: FIGURES[2].views[2].overrides, width: 48, height: 48 },
+    Reference {
+        name: "fig3-near-normal",
+        path: FIGURES[2].path,
+        text: FIGURES[2].text,
+        overrides: &[],
+        width: 48,
+        height: 48,
+    },
+    Reference {
+        name: "fig3-45",
+        path: FIGURES[2].path,
+        text: FIGURES[2].text,
+        overrides: FIGURES[2].views[1].overrides,
+        width: 48,
+        height: 48,
+    },
+    Reference {
+        name: "fig3-grazing",
+        path: FIGURES[2].path,
+        text: FIGURES[2].text,
+        overrides: FIGURES[2].views[2].overrides,
+        width: 48,
+        height: 48,
+    },
     Reference { name: "fig4", path: FIGURES[3].path, text: FIGURES[3].text, overrides: &[], width: 96, height: 48 },
     Reference { name: "fig6", path: FIGURES[4].path, text: FIGURES[4].text, overrides: &[], width: 64, height: 64 },
-    Reference { name: "furnace", path: "scenes/test/furnace.toml", text: include_str!("../scenes/test/furnace.toml"), overrides: &[], width: 32, height: 32 },
-    Reference { name: "direct", path: "scenes/test/direct.toml", text: include_str!("../scenes/test/direct.toml"), overrides: &[], width: 32, height: 32 },
+    Reference {
+        name: "furnace",
+        path: "scenes/test/furnace.toml",
+        text: include_str!("../scenes/test/furnace.toml"),
+        overrides: &[],
+        width: 32,
+        height: 32,
+    },
+    Reference {
+        name: "direct",
+        path: "scenes/test/direct.toml",
+        text: include_str!("../scenes/test/direct.toml"),
+        overrides: &[],
+        width: 32,
+        height: 32,
+    },
 ];
 
 /// Loads a figure or reference scene with its overrides, then `extra` (e.g. film size, spp).
@@ -143,7 +178,8 @@ pub fn render_figures(out: &Path, quick: bool, only: &[String]) -> Result<Vec<Ma
             }
             let scene = load(figure.path, figure.text, view.overrides, &extra)?;
             let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
-            let stem = if figure.views.len() == 1 { figure.name.to_string() } else { format!("{}-{}", figure.name, k + 1) };
+            let stem =
+                if figure.views.len() == 1 { figure.name.to_string() } else { format!("{}-{}", figure.name, k + 1) };
             let film = &rendered.film;
             crate::output::write_exr(&out.join(format!("{stem}.exr")), film, crate::output::Layers::default())?;
             crate::output::write_png(&out.join(format!("{stem}.png")), film.width, film.height, &film.mean(), 0.0)?;
@@ -183,14 +219,22 @@ fn write_index(path: &Path, made: &[Made], quick: bool) -> Result<()> {
     let mut md = String::from("# The paper's figures, rendered by lobe\n\n");
     md += &format!("Made by `lobe figures{}`.\n\n", if quick { " --quick" } else { "" });
     for m in made {
-        md += &format!("## {}\n\n{}\n\nScene: `{}`.\n\n![{}]({})\n\n", m.figure.name, m.figure.caption, m.figure.path, m.figure.name, m.composed);
+        md += &format!(
+            "## {}\n\n{}\n\nScene: `{}`.\n\n![{}]({})\n\n",
+            m.figure.name, m.figure.caption, m.figure.path, m.figure.name, m.composed
+        );
         md += "| view | image | resolution | spp | seconds |\n|---|---|---|---|---|\n";
         for (label, png, w, h, spp, s) in &m.views {
-            md += &format!("| {} | [{png}]({png}) | {w}×{h} | {spp} | {s:.1} |\n", if label.is_empty() { "—" } else { label });
+            md += &format!(
+                "| {} | [{png}]({png}) | {w}×{h} | {spp} | {s:.1} |\n",
+                if label.is_empty() { "—" } else { label }
+            );
         }
         md += "\n";
     }
-    crate::output::write_atomically(path, |tmp| std::fs::write(tmp, md).with_context(|| format!("cannot write {}", path.display())))
+    crate::output::write_atomically(path, |tmp| {
+        std::fs::write(tmp, md).with_context(|| format!("cannot write {}", path.display()))
+    })
 }
 
 /// The seed of every stored reference; regression tests use other seeds.
@@ -225,5 +269,7 @@ pub fn update_references(dir: &Path, spp: u32, only: &[String]) -> Result<()> {
         "# Written by `lobe reference --update`; the references change only through that command.\n{}",
         toml::to_string(&table)?
     );
-    crate::output::write_atomically(&record, |tmp| std::fs::write(tmp, text).with_context(|| format!("cannot write {}", record.display())))
+    crate::output::write_atomically(&record, |tmp| {
+        std::fs::write(tmp, text).with_context(|| format!("cannot write {}", record.display()))
+    })
 }

@@ -61,7 +61,16 @@ pub struct Tile {
 impl Tile {
     pub fn new(x0: u32, y0: u32, width: u32, height: u32, aovs: bool) -> Self {
         let n = (width * height) as usize;
-        Self { x0, y0, width, height, sums: vec![PixelSums::default(); n], aovs: vec![AovSums::default(); if aovs { n } else { 0 }], rays: 0, nonfinite: 0 }
+        Self {
+            x0,
+            y0,
+            width,
+            height,
+            sums: vec![PixelSums::default(); n],
+            aovs: vec![AovSums::default(); if aovs { n } else { 0 }],
+            rays: 0,
+            nonfinite: 0,
+        }
     }
 
     /// Zeroes the sums and counts, to take another pass.
@@ -90,7 +99,15 @@ impl Film {
     /// A film of `width` × `height` pixels, keeping first-hit AOVs if `aovs`.
     pub fn new(width: u32, height: u32, aovs: bool) -> Self {
         let n = width as usize * height as usize;
-        Self { width, height, spp: 0, sums: vec![PixelSums::default(); n], aovs: vec![AovSums::default(); if aovs { n } else { 0 }], rays: 0, nonfinite: 0 }
+        Self {
+            width,
+            height,
+            spp: 0,
+            sums: vec![PixelSums::default(); n],
+            aovs: vec![AovSums::default(); if aovs { n } else { 0 }],
+            rays: 0,
+            nonfinite: 0,
+        }
     }
 
     /// Adds a pass's tiles, which must cover every pixel with `pass_spp` samples, laid out
@@ -124,7 +141,13 @@ impl Film {
         let n = self.spp as f64;
         self.sums
             .iter()
-            .map(|p| if n < 2.0 { Vec3::ZERO } else { ((p.radiance2 - p.radiance * p.radiance / n) / (n - 1.0)).max(DVec3::ZERO).as_vec3() })
+            .map(|p| {
+                if n < 2.0 {
+                    Vec3::ZERO
+                } else {
+                    ((p.radiance2 - p.radiance * p.radiance / n) / (n - 1.0)).max(DVec3::ZERO).as_vec3()
+                }
+            })
             .collect()
     }
 
@@ -151,7 +174,12 @@ impl Film {
 /// Adds each tile's sums (`of`) into `film`, a row of tiles to its own band of the film in
 /// parallel (in the caller's rayon pool): done serially, this was the one serial part of a
 /// render (~10 ms a pass at 512²).
-fn add_bands<T: Copy + Send + std::ops::AddAssign>(film: &mut [T], width: usize, tiles: &[Tile], of: impl Fn(&Tile) -> &[T] + Sync) {
+fn add_bands<T: Copy + Send + std::ops::AddAssign>(
+    film: &mut [T],
+    width: usize,
+    tiles: &[Tile],
+    of: impl Fn(&Tile) -> &[T] + Sync,
+) {
     let band = width * tiles.first().map_or(1, |t| t.height) as usize;
     let rows: Vec<&[Tile]> = tiles.chunk_by(|a, b| a.y0 == b.y0).collect();
     film.par_chunks_mut(band).zip(rows).for_each(|(film, row)| {

@@ -7,11 +7,23 @@ use obvhs::aabb::Aabb;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Primitive {
     Triangle([Vec3; 3]),
-    Sphere { center: Vec3, radius: f32 },
+    Sphere {
+        center: Vec3,
+        radius: f32,
+    },
     /// An open tube from `base` along the unit `axis` for `height`.
-    Cylinder { base: Vec3, axis: Vec3, height: f32, radius: f32 },
+    Cylinder {
+        base: Vec3,
+        axis: Vec3,
+        height: f32,
+        radius: f32,
+    },
     /// The parallelogram corner + s·edge1 + t·edge2, s, t in [0, 1].
-    Quad { corner: Vec3, edge1: Vec3, edge2: Vec3 },
+    Quad {
+        corner: Vec3,
+        edge1: Vec3,
+        edge2: Vec3,
+    },
 }
 
 /// Where on a primitive a ray landed, before any shading data is looked up.
@@ -77,7 +89,9 @@ impl Primitive {
         let t = match *self {
             Primitive::Triangle(v) => intersect_triangle(v, ray, &Shear::new(ray)).map_or(f32::INFINITY, |(t, _)| t),
             Primitive::Sphere { center, radius } => intersect_sphere(center, radius, o, d, tmin, tmax),
-            Primitive::Cylinder { base, axis, height, radius } => intersect_cylinder(base, axis, height, radius, o, d, tmin, tmax),
+            Primitive::Cylinder { base, axis, height, radius } => {
+                intersect_cylinder(base, axis, height, radius, o, d, tmin, tmax)
+            }
             Primitive::Quad { corner, edge1, edge2 } => intersect_quad(corner, edge1, edge2, o, d, tmin, tmax),
         };
         if t > tmin && t < tmax { t } else { f32::INFINITY }
@@ -96,7 +110,12 @@ impl Primitive {
                 let n = (o + t * d - center).normalize();
                 let phi = n.z.atan2(n.x).rem_euclid(std::f32::consts::TAU);
                 let magnitude = center.abs().max_element() + radius;
-                Hit { p: center + radius * n, ng: n, uv: Vec2::new(phi / std::f32::consts::TAU, n.y), offset: OFFSET_SCALE * magnitude }
+                Hit {
+                    p: center + radius * n,
+                    ng: n,
+                    uv: Vec2::new(phi / std::f32::consts::TAU, n.y),
+                    offset: OFFSET_SCALE * magnitude,
+                }
             }
             Primitive::Cylinder { base, axis, height, radius } => {
                 let q = o + t * d - base;
@@ -122,7 +141,12 @@ pub fn triangle_point(v: [Vec3; 3], b: Vec2) -> Vec3 {
 #[inline]
 pub fn triangle_hit(v: [Vec3; 3], b: Vec2) -> Hit {
     let magnitude = v[0].abs().max(v[1].abs()).max(v[2].abs()).max_element();
-    Hit { p: triangle_point(v, b), ng: (v[1] - v[0]).cross(v[2] - v[0]).normalize(), uv: b, offset: OFFSET_SCALE * magnitude }
+    Hit {
+        p: triangle_point(v, b),
+        ng: (v[1] - v[0]).cross(v[2] - v[0]).normalize(),
+        uv: b,
+        offset: OFFSET_SCALE * magnitude,
+    }
 }
 
 /// The point of the quad (corner, edge1, edge2) at (s, t).
@@ -211,7 +235,11 @@ pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray, shear: &Shear) -> Option<(f32
 }
 
 #[inline(always)]
-fn woop<const KX: usize, const KY: usize, const KZ: usize>(v: [Vec3; 3], ray: &Ray, shear: &Shear) -> Option<(f32, Vec2)> {
+fn woop<const KX: usize, const KY: usize, const KZ: usize>(
+    v: [Vec3; 3],
+    ray: &Ray,
+    shear: &Shear,
+) -> Option<(f32, Vec2)> {
     let (sx, sy, sz) = (shear.s.x, shear.s.y, shear.s.z);
     let o = Vec3::from(ray.o);
     let rel = |p: Vec3| {
@@ -269,7 +297,11 @@ impl Triangle4 {
     #[inline(always)]
     fn gather(&self, positions: &[Vec3], k: usize) -> [Vec4; 3] {
         let p: [Vec3; 4] = std::array::from_fn(|lane| positions[self.index[k][lane] as usize]);
-        [Vec4::new(p[0].x, p[1].x, p[2].x, p[3].x), Vec4::new(p[0].y, p[1].y, p[2].y, p[3].y), Vec4::new(p[0].z, p[1].z, p[2].z, p[3].z)]
+        [
+            Vec4::new(p[0].x, p[1].x, p[2].x, p[3].x),
+            Vec4::new(p[0].y, p[1].y, p[2].y, p[3].y),
+            Vec4::new(p[0].z, p[1].z, p[2].z, p[3].z),
+        ]
     }
 
     /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
@@ -280,9 +312,14 @@ impl Triangle4 {
         let (o, s) = (ray.o.to_array(), shear.s);
         let rel = |p: &[Vec4; 3]| {
             let qz = p[kz] - Vec4::splat(o[kz]);
-            (p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz, p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz, Vec4::splat(s.z) * qz)
+            (
+                p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz,
+                p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz,
+                Vec4::splat(s.z) * qz,
+            )
         };
-        let (a, b, c) = (rel(&self.gather(positions, 0)), rel(&self.gather(positions, 1)), rel(&self.gather(positions, 2)));
+        let (a, b, c) =
+            (rel(&self.gather(positions, 0)), rel(&self.gather(positions, 1)), rel(&self.gather(positions, 2)));
         let e0 = b.0 * c.1 - b.1 * c.0;
         let e1 = c.0 * a.1 - c.1 * a.0;
         let e2 = a.0 * b.1 - a.1 * b.0;
@@ -335,7 +372,9 @@ impl Quad4 {
     /// Packs 1 to 4 quads, given as (corner, edge1, edge2).
     pub fn new(quads: &[[Vec3; 3]]) -> Self {
         let lane = |i: usize| quads[i.min(quads.len() - 1)];
-        let pack = |f: &dyn Fn([Vec3; 3]) -> Vec3| -> V4 { std::array::from_fn(|axis| Vec4::from_array(std::array::from_fn(|i| f(lane(i))[axis]))) };
+        let pack = |f: &dyn Fn([Vec3; 3]) -> Vec3| -> V4 {
+            std::array::from_fn(|axis| Vec4::from_array(std::array::from_fn(|i| f(lane(i))[axis])))
+        };
         Self {
             corner: pack(&|q| q[0]),
             e1: pack(&|q| q[1]),
@@ -416,7 +455,13 @@ fn quadratic_roots(q: Vec3, d: Vec3, radius: f32) -> Option<(f32, f32)> {
 
 fn intersect_sphere(center: Vec3, radius: f32, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> f32 {
     let Some((near, far)) = quadratic_roots(o - center, d, radius) else { return f32::INFINITY };
-    if near > tmin && near < tmax { near } else if far > tmin && far < tmax { far } else { f32::INFINITY }
+    if near > tmin && near < tmax {
+        near
+    } else if far > tmin && far < tmax {
+        far
+    } else {
+        f32::INFINITY
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -501,8 +546,16 @@ mod tests {
         assert!((sphere.intersect(&Ray::new(Vec3::ZERO, d), 0.0, f32::MAX) - 1.0).abs() < 1e-6);
         let tube = Primitive::Cylinder { base: Vec3::new(0.0, -1.0, 0.0), axis: Vec3::Y, height: 2.0, radius: 0.5 };
         assert!((tube.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 4.5).abs() < 1e-6);
-        assert_eq!(tube.intersect(&Ray::new(Vec3::new(0.0, 1.5, 5.0), d), 0.0, f32::MAX), f32::INFINITY, "above the open tube");
-        assert_eq!(tube.intersect(&Ray::new(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y), 0.0, f32::MAX), f32::INFINITY, "down its bore");
+        assert_eq!(
+            tube.intersect(&Ray::new(Vec3::new(0.0, 1.5, 5.0), d), 0.0, f32::MAX),
+            f32::INFINITY,
+            "above the open tube"
+        );
+        assert_eq!(
+            tube.intersect(&Ray::new(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y), 0.0, f32::MAX),
+            f32::INFINITY,
+            "down its bore"
+        );
         let quad = Primitive::Quad { corner: Vec3::new(-1.0, -1.0, 0.0), edge1: Vec3::X * 2.0, edge2: Vec3::Y * 2.0 };
         assert!((quad.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 5.0).abs() < 1e-6);
         assert_eq!(quad.intersect(&Ray::new(Vec3::new(1.5, 0.0, 5.0), d), 0.0, f32::MAX), f32::INFINITY);
@@ -523,7 +576,8 @@ mod tests {
             let quad = Primitive::Quad { corner: q[0], edge1: q[1], edge2: q[2] };
             let packet = Quad4::new(&[q]);
             let d = -Vec3::Z;
-            let (inside, outside) = (Ray::new(Vec3::new(0.5 * size, 0.0, size), d), Ray::new(Vec3::new(1.5 * size, 0.0, size), d));
+            let (inside, outside) =
+                (Ray::new(Vec3::new(0.5 * size, 0.0, size), d), Ray::new(Vec3::new(1.5 * size, 0.0, size), d));
             assert_eq!(quad.intersect(&inside, 0.0, f32::MAX), size, "{size}");
             assert_eq!(quad.intersect(&outside, 0.0, f32::MAX), f32::INFINITY, "{size}");
             let (_, t, uv) = packet.intersect(&inside, f32::MAX).unwrap_or_else(|| panic!("{size}: the packet misses"));
@@ -575,10 +629,15 @@ mod tests {
         }
         let mut rays = 0;
         for target in targets {
-            for origin in [Vec3::ZERO, Vec3::new(0.1, -0.05, 0.2), Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.01, 0.02, -0.4)] {
+            for origin in
+                [Vec3::ZERO, Vec3::new(0.1, -0.05, 0.2), Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.01, 0.02, -0.4)]
+            {
                 let d = (target - origin).normalize();
                 let ray = Ray::new(origin, d);
-                assert!(tris.iter().any(|&t| intersect_triangle(t, &ray, &Shear::new(&ray)).is_some()), "{origin} -> {target} slipped through");
+                assert!(
+                    tris.iter().any(|&t| intersect_triangle(t, &ray, &Shear::new(&ray)).is_some()),
+                    "{origin} -> {target} slipped through"
+                );
                 rays += 1;
             }
         }
@@ -590,7 +649,11 @@ mod tests {
     fn spawned_rays_clear_their_own_surface() {
         for scale in [1e-3f32, 1.0, 1e4] {
             let sphere = Primitive::Sphere { center: Vec3::new(3.0, -2.0, 1.0) * scale, radius: scale };
-            let quad = Primitive::Quad { corner: Vec3::new(-5.0, 0.3, -5.0) * scale, edge1: Vec3::X * 10.0 * scale, edge2: Vec3::Z * 10.0 * scale };
+            let quad = Primitive::Quad {
+                corner: Vec3::new(-5.0, 0.3, -5.0) * scale,
+                edge1: Vec3::X * 10.0 * scale,
+                edge2: Vec3::Z * 10.0 * scale,
+            };
             for shape in [sphere, quad] {
                 let mut escapes = 0;
                 for i in 0..1000 {
@@ -606,7 +669,12 @@ mod tests {
                     let h = shape.hit(o, d, t);
                     // Leave by the mirror direction, back toward the side the ray came from.
                     let w = d - 2.0 * d.dot(h.ng) * h.ng;
-                    assert_eq!(shape.intersect(&Ray::new(h.spawn_origin(w), w), 0.0, f32::MAX), f32::INFINITY, "{shape:?} at {}", h.p);
+                    assert_eq!(
+                        shape.intersect(&Ray::new(h.spawn_origin(w), w), 0.0, f32::MAX),
+                        f32::INFINITY,
+                        "{shape:?} at {}",
+                        h.p
+                    );
                     escapes += 1;
                 }
                 assert!(escapes > 100, "{shape:?}: {escapes}");

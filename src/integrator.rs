@@ -99,7 +99,11 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
         // Emit.
         let le = lights.emitted(isect.primitive, hit.ng, d);
         if le != Vec3::ZERO {
-            let w = if depth == 0 { 1.0 } else { power_heuristic(brdf_pdf, lights.pdf_area(isect.primitive, from, hit.p, hit.ng)) };
+            let w = if depth == 0 {
+                1.0
+            } else {
+                power_heuristic(brdf_pdf, lights.pdf_area(isect.primitive, from, hit.p, hit.ng))
+            };
             l += beta * le * w;
         }
         if depth == settings.max_bounces {

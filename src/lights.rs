@@ -57,7 +57,13 @@ pub enum Environment {
     Constant(Vec3),
     /// Lat-long: column x ↦ φ = 2πx/width around +y starting at +x toward +z; row y ↦
     /// θ = πy/height from +y. Texels are scaled by `scale`.
-    Map { width: usize, height: usize, texels: Vec<Vec3>, scale: Vec3, distribution: Distribution2D },
+    Map {
+        width: usize,
+        height: usize,
+        texels: Vec<Vec3>,
+        scale: Vec3,
+        distribution: Distribution2D,
+    },
 }
 
 impl Environment {
@@ -184,13 +190,19 @@ impl Lights {
     /// `scene_radius` sizes the environment's power (π L̄ over a disc of that radius).
     /// `sample_environment`: whether light samples go to the environment too; where they do
     /// not, only BRDF samples find it, and `pdf_environment` is 0 (their MIS weight 1).
-    pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, scene_radius: f32, sample_environment: bool) -> Self {
+    pub fn new(
+        area: Vec<AreaLight>,
+        environment: Option<Environment>,
+        scene_radius: f32,
+        sample_environment: bool,
+    ) -> Self {
         let mut power: Vec<f32> = area.iter().map(|l| PI * luminance(l.radiance) * l.area).collect();
         if let Some(env) = environment.as_ref().filter(|_| sample_environment) {
             power.push(PI * luminance(env.mean_radiance()) * PI * scene_radius * scene_radius);
         }
         let pick = (!power.is_empty()).then(|| Distribution1D::new(power));
-        let mut light_of_primitive: Vec<(u32, u32)> = area.iter().enumerate().map(|(i, l)| (l.primitive, i as u32)).collect();
+        let mut light_of_primitive: Vec<(u32, u32)> =
+            area.iter().enumerate().map(|(i, l)| (l.primitive, i as u32)).collect();
         light_of_primitive.sort_unstable();
         Self { area, environment, pick, light_of_primitive }
     }
@@ -248,7 +260,13 @@ impl Lights {
         if i == self.area.len() {
             let env = self.environment.as_ref()?;
             let (wi, pdf) = env.sample(u);
-            return (pdf > 0.0).then(|| LightSample { wi, point: None, radiance: env.radiance(wi), pdf: pick_pdf * pdf, offset: 0.0 });
+            return (pdf > 0.0).then(|| LightSample {
+                wi,
+                point: None,
+                radiance: env.radiance(wi),
+                pdf: pick_pdf * pdf,
+                offset: 0.0,
+            });
         }
         let light = &self.area[i];
         let q = light.sample_point(u);
@@ -260,7 +278,13 @@ impl Lights {
         if cos_l <= 0.0 || d2 == 0.0 {
             return None; // the back of a one-sided light
         }
-        Some(LightSample { wi, point: Some(q), radiance: light.radiance, pdf: pick_pdf * d2 / (cos_l * light.area), offset: light.offset })
+        Some(LightSample {
+            wi,
+            point: Some(q),
+            radiance: light.radiance,
+            pdf: pick_pdf * d2 / (cos_l * light.area),
+            offset: light.offset,
+        })
     }
 }
 
@@ -290,7 +314,8 @@ mod tests {
                 let (nx, ny) = (1usize << a, 1usize << (5 - a));
                 let mut cells = vec![0; nx * ny];
                 for p in points {
-                    cells[((p.y * ny as f32) as usize).min(ny - 1) * nx + ((p.x * nx as f32) as usize).min(nx - 1)] += 1;
+                    cells[((p.y * ny as f32) as usize).min(ny - 1) * nx + ((p.x * nx as f32) as usize).min(nx - 1)] +=
+                        1;
                 }
                 assert!(cells.iter().all(|&c| c == 1), "light {light}, {nx}×{ny} cells: {cells:?}");
             }
@@ -305,7 +330,13 @@ mod tests {
         for sample_environment in [false, true] {
             let area = vec![AreaLight::new(0, quad, Vec3::ONE).unwrap()];
             let lights = Lights::new(area, Some(Environment::Constant(Vec3::ONE)), 10.0, sample_environment);
-            let to_environment = (0..256).filter(|&k| lights.sample(Vec3::ZERO, Vec2::new((k as f32 + 0.5) / 256.0, 0.5)).is_some_and(|s| s.point.is_none())).count();
+            let to_environment = (0..256)
+                .filter(|&k| {
+                    lights
+                        .sample(Vec3::ZERO, Vec2::new((k as f32 + 0.5) / 256.0, 0.5))
+                        .is_some_and(|s| s.point.is_none())
+                })
+                .count();
             assert_eq!(to_environment > 0, sample_environment);
             assert_eq!(lights.pdf_environment(Vec3::X) > 0.0, sample_environment);
         }

@@ -186,7 +186,6 @@ enum Layer {
     Depth,
 }
 
-
 #[derive(Subcommand)]
 enum BrdfCommand {
     /// Print the directional albedo ∫ f cos θi dωi as CSV (theta_deg,phi_deg,r,g,b), by
@@ -241,7 +240,8 @@ impl MaterialArgs {
     }
 
     fn describe(&self) -> String {
-        let rgb = |v: Vec3| if v.x == v.y && v.y == v.z { format!("{}", v.x) } else { format!("{},{},{}", v.x, v.y, v.z) };
+        let rgb =
+            |v: Vec3| if v.x == v.y && v.y == v.z { format!("{}", v.x) } else { format!("{},{},{}", v.x, v.y, v.z) };
         format!("rs={} rd={} nu={} nv={}", rgb(self.rs), rgb(self.rd), self.nu, self.nv)
     }
 }
@@ -312,7 +312,8 @@ fn render(args: RenderArgs) -> Result<()> {
     let s = scene.settings;
     let bar = indicatif::ProgressBar::new(s.width as u64 * s.height as u64 * s.spp as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {percent}% {elapsed_precise} eta {eta}").expect("a valid template"),
+        indicatif::ProgressStyle::with_template("{bar:40} {percent}% {elapsed_precise} eta {eta}")
+            .expect("a valid template"),
     );
     let interrupt = watch_for_ctrl_c();
     let aovs = args.layers.iter().any(|l| matches!(l, Layer::Albedo | Layer::Normal | Layer::Depth));
@@ -349,7 +350,8 @@ fn render(args: RenderArgs) -> Result<()> {
     });
     if let Some(path) = &args.stats {
         output::write_atomically(path, |tmp| {
-            std::fs::write(tmp, serde_json::to_string_pretty(&stats)? + "\n").with_context(|| format!("cannot write {}", path.display()))
+            std::fs::write(tmp, serde_json::to_string_pretty(&stats)? + "\n")
+                .with_context(|| format!("cannot write {}", path.display()))
         })?;
     }
     eprintln!(
@@ -372,7 +374,12 @@ fn render(args: RenderArgs) -> Result<()> {
     match rendered.stopped {
         None => Ok(()),
         Some(render::Stop::TimeLimit) => {
-            bail!("the time limit stopped the render at {} of {} spp; the image so far is in {}", film.spp, s.spp, output.display())
+            bail!(
+                "the time limit stopped the render at {} of {} spp; the image so far is in {}",
+                film.spp,
+                s.spp,
+                output.display()
+            )
         }
         Some(render::Stop::Interrupted) => {
             bail!("interrupted at {} of {} spp; the image so far is in {}", film.spp, s.spp, output.display())
@@ -391,7 +398,9 @@ fn watch_for_ctrl_c() -> &'static std::sync::atomic::AtomicBool {
             eprintln!("\nlobe: interrupted again; exiting now without writing");
             std::process::exit(130);
         }
-        eprintln!("\nlobe: interrupted; finishing the current samples and writing the image (Ctrl-C again to quit now)");
+        eprintln!(
+            "\nlobe: interrupted; finishing the current samples and writing the image (Ctrl-C again to quit now)"
+        );
     });
     if let Err(e) = installed {
         eprintln!("lobe: warning: Ctrl-C will not save the image so far ({e})");
@@ -523,7 +532,18 @@ fn bench(args: BenchArgs) -> Result<()> {
             return Ok(());
         }
         out!("{threads} threads; incoherent closest-hit rays in Mrays/s; path tracing in M samples/s");
-        out!("{:<22} {:>9} {:>9} {:>4} {:>8} {:>8} {:>10} {:>9} {:>9}", "scene", "triangles", "pixels", "spp", "build s", "B/tri", "incoherent", "M smp/s", "render s");
+        out!(
+            "{:<22} {:>9} {:>9} {:>4} {:>8} {:>8} {:>10} {:>9} {:>9}",
+            "scene",
+            "triangles",
+            "pixels",
+            "spp",
+            "build s",
+            "B/tri",
+            "incoherent",
+            "M smp/s",
+            "render s"
+        );
         for p in &points {
             out!(
                 "{:<22} {:>9} {:>9} {:>4} {:>8.3} {:>8.1} {:>10.2} {:>9.2} {:>9.2}",
@@ -545,10 +565,26 @@ fn bench(args: BenchArgs) -> Result<()> {
         out!("{}", serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "scenes": reports }))?);
         return Ok(());
     }
-    out!("{threads} threads; rays in Mrays/s (\"1 thread\": the incoherent ones; \"floor\": ns a ray costs before traversal, 1 thread); path tracing in M samples/s at each scene's own size and spp; \"busy\": the share of the all-threads scaling run's thread time spent rendering tiles");
+    out!(
+        "{threads} threads; rays in Mrays/s (\"1 thread\": the incoherent ones; \"floor\": ns a ray costs before traversal, 1 thread); path tracing in M samples/s at each scene's own size and spp; \"busy\": the share of the all-threads scaling run's thread time spent rendering tiles"
+    );
     out!(
         "{:<8} {:>9} {:>8} {:>8} {:>8} {:>9} {:>10} {:>8} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7}",
-        "scene", "triangles", "B/tri", "build1 s", "buildN s", "coherent", "incoherent", "1 thread", "floor ns", "shadow", "lambert", "glossy", "lambert s", "scaling", "busy"
+        "scene",
+        "triangles",
+        "B/tri",
+        "build1 s",
+        "buildN s",
+        "coherent",
+        "incoherent",
+        "1 thread",
+        "floor ns",
+        "shadow",
+        "lambert",
+        "glossy",
+        "lambert s",
+        "scaling",
+        "busy"
     );
     for r in &reports {
         let path = |v: usize| r.variants.get(v).map_or(0.0, |v| v.path.samples_per_second / 1e6);
@@ -591,7 +627,12 @@ fn run(cli: Cli) -> Result<()> {
             check_names(&only, lobe::figures::FIGURES.iter().map(|f| f.name))?;
             for m in lobe::figures::render_figures(&out, quick, &only)? {
                 let seconds: f64 = m.views.iter().map(|v| v.5).sum();
-                eprintln!("{}: {} view(s) in {seconds:.1} s -> {}", m.figure.name, m.views.len(), out.join(&m.composed).display());
+                eprintln!(
+                    "{}: {} view(s) in {seconds:.1} s -> {}",
+                    m.figure.name,
+                    m.views.len(),
+                    out.join(&m.composed).display()
+                );
             }
             eprintln!("wrote {}", out.join("index.md").display());
             Ok(())
@@ -611,7 +652,8 @@ fn run(cli: Cli) -> Result<()> {
             let reference_image = output::read_image(&reference)?;
             let names: Vec<&str> = strategies.iter().map(String::as_str).collect();
             let sampler_names: Vec<&str> = samplers.iter().map(String::as_str).collect();
-            let points = lobe::converge::converge(&scene, &define, &reference_image, &names, &sampler_names, &spp, seed)?;
+            let points =
+                lobe::converge::converge(&scene, &define, &reference_image, &names, &sampler_names, &spp, seed)?;
             lobe::converge::write_csv(&out.join("converge.csv"), &points)?;
             let title = format!("{} against {}", scene.display(), reference.display());
             lobe::converge::write_chart(&out.join("converge.png"), &out.join("converge.svg"), &title, &points)?;

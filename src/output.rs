@@ -81,7 +81,13 @@ pub fn read_exr_rgb(path: &Path) -> Result<(usize, usize, Vec<glam::Vec3>)> {
 pub fn read_environment(path: &Path, scale: glam::Vec3) -> Result<crate::lights::Environment> {
     let (w, h, texels) = read_exr_rgb(path)?;
     if let Some(i) = texels.iter().position(|t| !t.is_finite() || t.min_element() < 0.0) {
-        anyhow::bail!("{}: texel ({}, {}) = {}: expected finite radiance >= 0", path.display(), i % w, i / w, texels[i]);
+        anyhow::bail!(
+            "{}: texel ({}, {}) = {}: expected finite radiance >= 0",
+            path.display(),
+            i % w,
+            i / w,
+            texels[i]
+        );
     }
     Ok(crate::lights::Environment::map(w, h, texels, scale))
 }
@@ -115,7 +121,8 @@ pub fn check_writable(path: &Path) -> Result<()> {
         anyhow::bail!("cannot write {}: it is a directory; expected a file name", path.display());
     }
     let probe = temporary_path(path);
-    std::fs::File::create(&probe).with_context(|| format!("cannot write {}: {} is not writable", path.display(), dir.display()))?;
+    std::fs::File::create(&probe)
+        .with_context(|| format!("cannot write {}: {} is not writable", path.display(), dir.display()))?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }
@@ -144,7 +151,12 @@ pub fn read_image(path: &Path) -> Result<crate::compare::Image> {
     let layer = &image.layer_data;
     let (width, height) = (layer.size.width(), layer.size.height());
     let channel = |name: &str| -> Option<Vec<f32>> {
-        layer.channel_data.list.iter().find(|c| c.name.to_string() == name).map(|c| c.sample_data.values_as_f32().collect())
+        layer
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .map(|c| c.sample_data.values_as_f32().collect())
     };
     let rgb_of = |prefix: &str| -> Option<Vec<glam::Vec3>> {
         let [r, g, b] = ["R", "G", "B"].map(|c| channel(&format!("{prefix}{c}")));

@@ -33,7 +33,12 @@ fn slices(wo: Vec3) -> [Slice; 2] {
     let mirror = Vec3::new(-wo.x, -wo.y, wo.z);
     [
         Slice { title: "in the plane of incidence (blue: toward the viewer)", a_name: "normal", a: Vec3::Z, b: t },
-        Slice { title: "across it, through the mirror direction", a_name: "mirror direction", a: mirror, b: Vec3::Z.cross(t) },
+        Slice {
+            title: "across it, through the mirror direction",
+            a_name: "mirror direction",
+            a: mirror,
+            b: Vec3::Z.cross(t),
+        },
     ]
 }
 
@@ -79,7 +84,12 @@ fn draw(p: &LobePlot, pixels: &mut [u8]) -> Result<(), Box<dyn std::error::Error
             .x_label_area_size(28)
             .y_label_area_size(36)
             .build_cartesian_2d(-1.05f32..1.05f32, 0f32..1.05f32)?;
-        chart.configure_mesh().light_line_style(WHITE).x_desc("f·cos θi / peak, sideways").y_desc(slice.a_name).draw()?;
+        chart
+            .configure_mesh()
+            .light_line_style(WHITE)
+            .x_desc("f·cos θi / peak, sideways")
+            .y_desc(slice.a_name)
+            .draw()?;
         let curve = values.iter().map(|&(s, v)| (v * scale * s.sin(), v * scale * s.cos()));
         chart.draw_series(LineSeries::new(curve, RED.stroke_width(2)))?;
         if slice.a == Vec3::Z {

@@ -29,8 +29,10 @@ const GL4: [(f64, f64); 4] = [
 /// Integrates a function of one variable on [a, b] by 8-point Gauss–Legendre: exact for
 /// polynomials of degree <= 15 (the diffuse term of eq. 5 is one of degree 6 in cos θ).
 pub fn gauss_legendre_8(a: f64, b: f64, mut f: impl FnMut(f64) -> DVec3) -> DVec3 {
-    const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
-    const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+    const X: [f64; 4] =
+        [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+    const W: [f64; 4] =
+        [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
     let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
     let mut sum = DVec3::ZERO;
     for (x, w) in X.iter().zip(W) {

@@ -101,7 +101,8 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     let deadline = options.time_limit.map(|t| start + t);
     // One buffer per tile for a pass, kept across passes: allocated anew each pass, they
     // were returned to the system and faulted back in (kernel time 2.5 % of a 4 s render).
-    let mut pass_tiles: Vec<Tile> = tiles(s.width, s.height).into_iter().map(|(x, y, w, h)| Tile::new(x, y, w, h, options.aovs)).collect();
+    let mut pass_tiles: Vec<Tile> =
+        tiles(s.width, s.height).into_iter().map(|(x, y, w, h)| Tile::new(x, y, w, h, options.aovs)).collect();
     let mut film = Film::new(s.width, s.height, options.aovs);
     let stop = || {
         if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
@@ -151,6 +152,7 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
         }
     }
     let threads = pool.current_num_threads();
-    let busy = if pass_seconds > 0.0 { tile_nanos.into_inner() as f64 * 1e-9 / (threads as f64 * pass_seconds) } else { 1.0 };
+    let busy =
+        if pass_seconds > 0.0 { tile_nanos.into_inner() as f64 * 1e-9 / (threads as f64 * pass_seconds) } else { 1.0 };
     Ok(Rendered { film, seconds: start.elapsed().as_secs_f64(), threads, busy, stopped })
 }

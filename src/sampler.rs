@@ -34,8 +34,11 @@ pub enum SamplerKind {
 }
 
 impl SamplerKind {
-    pub const ALL: [(&'static str, SamplerKind); 3] =
-        [("multijitter", SamplerKind::Multijitter), ("sobol", SamplerKind::Sobol), ("independent", SamplerKind::Independent)];
+    pub const ALL: [(&'static str, SamplerKind); 3] = [
+        ("multijitter", SamplerKind::Multijitter),
+        ("sobol", SamplerKind::Sobol),
+        ("independent", SamplerKind::Independent),
+    ];
 
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.iter().find(|(n, _)| *n == name).map(|&(_, k)| k)
@@ -290,7 +293,10 @@ pub(crate) fn splitmix64(mut x: u64) -> u64 {
 #[inline]
 fn sobol_second_dimension_reversed(i: u32) -> u32 {
     let t = &SOBOL_1;
-    t[0][(i & 0xff) as usize] ^ t[1][((i >> 8) & 0xff) as usize] ^ t[2][((i >> 16) & 0xff) as usize] ^ t[3][(i >> 24) as usize]
+    t[0][(i & 0xff) as usize]
+        ^ t[1][((i >> 8) & 0xff) as usize]
+        ^ t[2][((i >> 16) & 0xff) as usize]
+        ^ t[3][(i >> 24) as usize]
 }
 
 /// Per byte of the index, the XOR of the (reversed) columns its bits select. The matrix is
@@ -389,7 +395,9 @@ mod tests {
     /// cells empty (50 of 4 × 13; 7 of 2 × 4; 1).
     #[test]
     fn multijitter_points_of_a_pixel_take_distinct_cells_columns_and_rows() {
-        for (count, m, n) in [(64u32, 8u32, 8u32), (32, 4, 8), (256, 16, 16), (48, 4, 12), (50, 4, 13), (7, 2, 4), (1, 1, 1)] {
+        for (count, m, n) in
+            [(64u32, 8u32, 8u32), (32, 4, 8), (256, 16, 16), (48, 4, 12), (50, 4, 13), (7, 2, 4), (1, 1, 1)]
+        {
             for (pixel, dims) in [(3, 0), (11, 1), (12345, 5)] {
                 let points = pixel_points(SamplerKind::Multijitter, pixel, count, dims);
                 let cells = m * n;
@@ -399,9 +407,18 @@ mod tests {
                     v.windows(2).all(|w| w[0] != w[1])
                 };
                 let cell: Vec<u32> = points.iter().map(|p| index(p.y, n) * m + index(p.x, m)).collect();
-                assert!(cell.iter().all(|&c| c < cells) && distinct(cell), "count {count}, pixel {pixel}, dims {dims}: cells");
-                assert!(distinct(points.iter().map(|p| index(p.x, cells)).collect()), "count {count}, dims {dims}: columns");
-                assert!(distinct(points.iter().map(|p| index(p.y, cells)).collect()), "count {count}, dims {dims}: rows");
+                assert!(
+                    cell.iter().all(|&c| c < cells) && distinct(cell),
+                    "count {count}, pixel {pixel}, dims {dims}: cells"
+                );
+                assert!(
+                    distinct(points.iter().map(|p| index(p.x, cells)).collect()),
+                    "count {count}, dims {dims}: columns"
+                );
+                assert!(
+                    distinct(points.iter().map(|p| index(p.y, cells)).collect()),
+                    "count {count}, dims {dims}: rows"
+                );
                 assert!(points.iter().all(|p| (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y)));
             }
         }
@@ -477,7 +494,9 @@ mod tests {
     /// no sample takes: which one must vary from pixel to pixel.
     #[test]
     fn stratified_numbers_are_uniform_and_pairs_are_uncorrelated_across_pixels() {
-        for (kind, samples) in [(SamplerKind::Sobol, 16), (SamplerKind::Multijitter, 16), (SamplerKind::Multijitter, 13)] {
+        for (kind, samples) in
+            [(SamplerKind::Sobol, 16), (SamplerKind::Multijitter, 16), (SamplerKind::Multijitter, 13)]
+        {
             let n = 200_000u64;
             let (mut m1, mut m2, mut cross) = (0.0f64, 0.0f64, 0.0f64);
             for pixel in 0..n {
@@ -490,8 +509,14 @@ mod tests {
             let count = 3.0 * n as f64;
             // Standard errors: u has variance 1/12, u² has 4/45, u·v has 7/144.
             assert!((m1 / count - 0.5).abs() < 5.0 * (1.0f64 / 12.0 / count).sqrt(), "{kind:?} {samples}: mean");
-            assert!((m2 / count - 1.0 / 3.0).abs() < 5.0 * (4.0f64 / 45.0 / count).sqrt(), "{kind:?} {samples}: second moment");
-            assert!((cross / n as f64 - 0.25).abs() < 5.0 * (7.0f64 / 144.0 / n as f64).sqrt(), "{kind:?} {samples}: correlation");
+            assert!(
+                (m2 / count - 1.0 / 3.0).abs() < 5.0 * (4.0f64 / 45.0 / count).sqrt(),
+                "{kind:?} {samples}: second moment"
+            );
+            assert!(
+                (cross / n as f64 - 0.25).abs() < 5.0 * (7.0f64 / 144.0 / n as f64).sqrt(),
+                "{kind:?} {samples}: correlation"
+            );
         }
     }
 }

@@ -79,7 +79,9 @@ impl Scene {
         // The hit triangle's vertices within its mesh.
         let triangle = mesh.zip(self.accel.vertex_index(isect)).map(|(m, v)| v.map(|i| i - m.first_vertex));
         let bary = |values: &[Vec3], t: [u32; 3]| {
-            values[t[0] as usize] * (1.0 - hit.uv.x - hit.uv.y) + values[t[1] as usize] * hit.uv.x + values[t[2] as usize] * hit.uv.y
+            values[t[0] as usize] * (1.0 - hit.uv.x - hit.uv.y)
+                + values[t[1] as usize] * hit.uv.x
+                + values[t[2] as usize] * hit.uv.y
         };
         let mut ns = match (mesh, triangle) {
             (Some(m), Some(t)) if !m.normals.is_empty() => bary(&m.normals, t).try_normalize().unwrap_or(hit.ng),
@@ -116,15 +118,25 @@ fn rotate_about(t: Vec3, n: Vec3, rotation: Vec2) -> Vec3 {
     if rotation == Vec2::X { t } else { rotation.x * t + rotation.y * n.cross(t) }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn frames_are_orthonormal_and_right_handed_everywhere() {
-        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.4, 0.866).normalize(), Vec3::new(1e-7, 0.0, -1.0).normalize()] {
-            for f in [Frame::from_normal(n), Frame::from_normal_tangent(n, Vec3::Y), Frame::from_normal_tangent(n, n), Frame::from_normal_tangent(n, Vec3::ZERO)] {
+        for n in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.3, -0.4, 0.866).normalize(),
+            Vec3::new(1e-7, 0.0, -1.0).normalize(),
+        ] {
+            for f in [
+                Frame::from_normal(n),
+                Frame::from_normal_tangent(n, Vec3::Y),
+                Frame::from_normal_tangent(n, n),
+                Frame::from_normal_tangent(n, Vec3::ZERO),
+            ] {
                 assert!((f.u.length() - 1.0).abs() < 1e-5 && (f.v.length() - 1.0).abs() < 1e-5, "{f:?}");
                 assert!(f.u.dot(f.v).abs() < 1e-5 && f.u.dot(f.n).abs() < 1e-5 && f.v.dot(f.n).abs() < 1e-5, "{f:?}");
                 assert!((f.u.cross(f.v) - f.n).length() < 1e-5, "{f:?}");

@@ -36,8 +36,17 @@ fn allocations_while_tracing(scene: &Scene, kind: SamplerKind) -> u64 {
     let mut rays = 0;
     for pixel in 0..4096u64 {
         let mut sampler = Sampler::new(kind, 1, pixel * 61 % (s.width * s.height) as u64, pixel % 8, 8);
-        let film = Vec2::new((pixel * 61 % s.width as u64) as f32, (pixel * 61 / s.width as u64 % s.height as u64) as f32) + sampler.get2();
-        rays += trace(scene, &scene.accel, scene.camera.position, scene.camera.direction(film, s.width, s.height), &mut sampler).rays;
+        let film =
+            Vec2::new((pixel * 61 % s.width as u64) as f32, (pixel * 61 / s.width as u64 % s.height as u64) as f32)
+                + sampler.get2();
+        rays += trace(
+            scene,
+            &scene.accel,
+            scene.camera.position,
+            scene.camera.direction(film, s.width, s.height),
+            &mut sampler,
+        )
+        .rays;
     }
     assert!(rays > 4096, "the paths went somewhere ({rays} rays)");
     ALLOCATIONS.with(Cell::get) - before

@@ -20,7 +20,22 @@ fn scratch(name: &str) -> PathBuf {
 
 #[test]
 fn albedo_prints_the_documented_csv() {
-    let o = lobe(&["brdf", "albedo", "--rs", "0.05", "--rd", "0.8,0.1,0.1", "--nu", "400", "--nv", "400", "--theta", "0,60", "--phi", "0"]);
+    let o = lobe(&[
+        "brdf",
+        "albedo",
+        "--rs",
+        "0.05",
+        "--rd",
+        "0.8,0.1,0.1",
+        "--nu",
+        "400",
+        "--nv",
+        "400",
+        "--theta",
+        "0,60",
+        "--phi",
+        "0",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = out.lines().collect();
@@ -38,7 +53,10 @@ fn bad_parameters_are_named_with_the_value_and_what_was_expected() {
         (&["--rs", "0.5", "--nu", "-1", "--nv", "1"], "nu = -1: expected a finite exponent >= 0"),
         (&["--rs", "1.5", "--nu", "1", "--nv", "1"], "rs = [1.5, 1.5, 1.5]: expected a finite reflectance in [0, 1]"),
         (&["--rs", "0.5", "--rd", "NaN", "--nu", "1", "--nv", "1"], "rd = [NaN, NaN, NaN]"),
-        (&["--rs", "0.5", "--nu", "1", "--nv", "1", "--theta", "90"], "--theta 90: expected an angle in [0, 90) degrees"),
+        (
+            &["--rs", "0.5", "--nu", "1", "--nv", "1", "--theta", "90"],
+            "--theta 90: expected an angle in [0, 90) degrees",
+        ),
         (&["--rs", "0.5,0.5", "--nu", "1", "--nv", "1"], "expected one number or three separated by commas"),
     ];
     for (args, message) in cases {
@@ -54,7 +72,20 @@ fn bad_parameters_are_named_with_the_value_and_what_was_expected() {
 fn plot_writes_a_png_and_nothing_else() {
     let dir = scratch("plot");
     let png = dir.join("lobe.png");
-    let o = lobe(&["brdf", "plot", "--rs", "0.9", "--nu", "10", "--nv", "100", "--theta", "60", "-o", png.to_str().unwrap()]);
+    let o = lobe(&[
+        "brdf",
+        "plot",
+        "--rs",
+        "0.9",
+        "--nu",
+        "10",
+        "--nv",
+        "100",
+        "--theta",
+        "60",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let image = image::open(&png).expect("a readable PNG").to_rgb8();
     assert_eq!(image.dimensions(), (1100, 560));
@@ -104,7 +135,11 @@ material = "m"
 fn render_names_its_default_output_after_the_scene() {
     let dir = scratch("default-output");
     std::fs::write(dir.join("room.v2.toml"), SCENE).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_lobe")).current_dir(&dir).args(["render", "room.v2.toml", "--spp", "1"]).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_lobe"))
+        .current_dir(&dir)
+        .args(["render", "room.v2.toml", "--spp", "1"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join("room.v2.exr").is_file() && !dir.join("room.exr").exists());
 }
@@ -114,17 +149,53 @@ fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
     let dir = scratch("render");
     std::fs::write(dir.join("s.toml"), SCENE).unwrap();
     let p = |n: &str| dir.join(n).to_str().unwrap().to_owned();
-    let o = lobe(&["render", &p("s.toml"), "-o", &p("out.exr"), "--png", &p("out.png"), "--stats", &p("stats.json"), "--layers", "variance,albedo,normal,depth", "--spp", "6", "--threads", "2", "-D", "film.width=20"]);
+    let o = lobe(&[
+        "render",
+        &p("s.toml"),
+        "-o",
+        &p("out.exr"),
+        "--png",
+        &p("out.png"),
+        "--stats",
+        &p("stats.json"),
+        "--layers",
+        "variance,albedo,normal,depth",
+        "--spp",
+        "6",
+        "--threads",
+        "2",
+        "-D",
+        "film.width=20",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("20×16 at 6 spp"), "{}", stderr(&o));
-    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).unwrap()).unwrap();
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).unwrap()).unwrap();
     let mut keys: Vec<&str> = stats.as_object().unwrap().keys().map(String::as_str).collect();
     keys.sort();
     assert_eq!(
         keys,
-        ["build_seconds", "busy", "height", "memory_bytes", "nonfinite_samples", "primitives", "rays", "rays_per_second", "render_seconds", "samples_per_second", "spp", "threads", "triangles", "width"]
+        [
+            "build_seconds",
+            "busy",
+            "height",
+            "memory_bytes",
+            "nonfinite_samples",
+            "primitives",
+            "rays",
+            "rays_per_second",
+            "render_seconds",
+            "samples_per_second",
+            "spp",
+            "threads",
+            "triangles",
+            "width"
+        ]
     );
-    assert_eq!((stats["width"].as_u64(), stats["spp"].as_u64(), stats["nonfinite_samples"].as_u64()), (Some(20), Some(6), Some(0)));
+    assert_eq!(
+        (stats["width"].as_u64(), stats["spp"].as_u64(), stats["nonfinite_samples"].as_u64()),
+        (Some(20), Some(6), Some(0))
+    );
     // A share of the threads' time, which no clock's granularity may push past 1.
     assert_eq!(stats["threads"].as_u64(), Some(2));
     let busy = stats["busy"].as_f64().unwrap();
@@ -152,7 +223,18 @@ fn a_render_is_the_same_file_for_any_thread_count() {
         .enumerate()
         .map(|(i, threads)| {
             let out = p(&format!("{i}.exr"));
-            let o = lobe(&["render", &p("s.toml"), "-o", &out, "--threads", threads, "-D", "film.width=256", "-D", "film.height=160"]);
+            let o = lobe(&[
+                "render",
+                &p("s.toml"),
+                "-o",
+                &out,
+                "--threads",
+                threads,
+                "-D",
+                "film.width=256",
+                "-D",
+                "film.height=160",
+            ]);
             assert!(o.status.success(), "{}", stderr(&o));
             std::fs::read(&out).unwrap()
         })
@@ -178,7 +260,8 @@ fn render_refuses_bad_input_before_writing_anything() {
         assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
         assert!(!stderr(&o).contains("panicked"));
     }
-    let mut left: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut left: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     left.sort();
     assert_eq!(left, ["ok.toml", "s.toml"], "no output, no temporary file");
 }
@@ -211,12 +294,30 @@ fn bench_reports_every_figure_and_dumps_rays() {
     let dir = scratch("bench");
     let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/bench");
     let dump = dir.join("dump");
-    let o = lobe(&["bench", "--only", "cornell", "--spp", "1", "--scaling-spp", "1", "--rays-spp", "1", "--json", "--dir", scenes, "--dump", dump.to_str().unwrap()]);
+    let o = lobe(&[
+        "bench",
+        "--only",
+        "cornell",
+        "--spp",
+        "1",
+        "--scaling-spp",
+        "1",
+        "--rays-spp",
+        "1",
+        "--json",
+        "--dir",
+        scenes,
+        "--dump",
+        dump.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let r = &v["scenes"][0];
     assert_eq!(r["scene"], "cornell");
-    assert_eq!((r["width"].as_u64(), r["height"].as_u64(), r["spp"].as_u64(), r["max_bounces"].as_u64()), (Some(512), Some(512), Some(1), Some(7)));
+    assert_eq!(
+        (r["width"].as_u64(), r["height"].as_u64(), r["spp"].as_u64(), r["max_bounces"].as_u64()),
+        (Some(512), Some(512), Some(1), Some(7))
+    );
     for key in ["coherent", "incoherent", "incoherent_1_thread", "shadow"] {
         assert!(r[key]["mrays_per_second"].as_f64().unwrap() > 0.0, "{key}");
         assert!(r[key]["hits"].as_u64().unwrap() > 0, "{key}");
@@ -225,7 +326,10 @@ fn bench_reports_every_figure_and_dumps_rays() {
     // The floor's rays start outside the scene and point away: as many, and none hits.
     assert_eq!(r["floor_1_thread"]["rays"], r["incoherent"]["rays"]);
     assert_eq!(r["floor_1_thread"]["hits"].as_u64(), Some(0));
-    assert!(r["floor_1_thread"]["mrays_per_second"].as_f64().unwrap() > r["incoherent_1_thread"]["mrays_per_second"].as_f64().unwrap() / 100.0);
+    assert!(
+        r["floor_1_thread"]["mrays_per_second"].as_f64().unwrap()
+            > r["incoherent_1_thread"]["mrays_per_second"].as_f64().unwrap() / 100.0
+    );
     // 16 quads whose boxes overlap: four packets of four in one leaf, no node above them
     // (the surface area heuristic's choice, `accel.rs`).
     assert_eq!((r["packets"].as_u64(), r["bvh_nodes"].as_u64()), (Some(4), Some(0)), "{r}");

@@ -104,17 +104,49 @@ fn cases() -> Vec<Case> {
         edit("rs = 0.5", "rs = 1.5", "materials.m: rs = [1.5, 1.5, 1.5]: expected a finite reflectance in [0, 1]"),
         edit("rd = 0.2", "rd = [0.2, -0.1, 0.2]", "materials.m: rd = [0.2, -0.1, 0.2]"),
         edit("rd = 0.2", "rd = nan", "materials.m: rd = [NaN, NaN, NaN]"),
-        edit("material = \"m\"\n\n[[shapes]]", "material = \"q\"\n\n[[shapes]]", "shapes[0].material = \"q\": no such material (defined: m)"),
-        edit("center = [0.0, 0.0, 0.0]", "center = [nan, 0.0, 0.0]", "shapes[0].center = [NaN, 0, 0]: expected finite numbers"),
-        edit("center = [0.0, 0.0, 0.0]", "center = [1e300, 0.0, 0.0]", "shapes[0].center = [1e300, 0, 0]: expected finite numbers within 1e7 of camera.position"),
+        edit(
+            "material = \"m\"\n\n[[shapes]]",
+            "material = \"q\"\n\n[[shapes]]",
+            "shapes[0].material = \"q\": no such material (defined: m)",
+        ),
+        edit(
+            "center = [0.0, 0.0, 0.0]",
+            "center = [nan, 0.0, 0.0]",
+            "shapes[0].center = [NaN, 0, 0]: expected finite numbers",
+        ),
+        edit(
+            "center = [0.0, 0.0, 0.0]",
+            "center = [1e300, 0.0, 0.0]",
+            "shapes[0].center = [1e300, 0, 0]: expected finite numbers within 1e7 of camera.position",
+        ),
         edit("radius = 1.0", "radius = 1e8", "shapes[0].radius = 1.000e8: expected at most 1e7"),
-        edit("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"\nmaterial = \"m\"\nscale = 1e8", "tri.obj: object `unnamed_object`: vertex 1 lies 2.000e8 from the camera, transformed: expected at most 1e7"),
+        edit(
+            "file = \"tri.obj\"\nmaterial = \"m\"",
+            "file = \"tri.obj\"\nmaterial = \"m\"\nscale = 1e8",
+            "tri.obj: object `unnamed_object`: vertex 1 lies 2.000e8 from the camera, transformed: expected at most 1e7",
+        ),
         edit("radius = 1.0", "radius = -1.0", "shapes[0].radius = -1: expected a finite number > 0"),
-        edit("type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0", "type = \"cylinder\"\nbase = [0.0, 0.0, 0.0]\naxis = [0.0, 0.0, 0.0]\nradius = 1.0", "shapes[0].axis is zero"),
-        edit("radius = 1.0\nmaterial = \"m\"", "radius = 1.0\nmaterial = \"m\"\ntangent = { along = [0.0, 0.0, 0.0] }", "shapes[0].tangent.along is zero"),
-        edit("file = \"tri.obj\"", "file = \"tri.obj\"\nscale = 0.0", "shapes[1].scale = 0: expected a finite number > 0"),
+        edit(
+            "type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0",
+            "type = \"cylinder\"\nbase = [0.0, 0.0, 0.0]\naxis = [0.0, 0.0, 0.0]\nradius = 1.0",
+            "shapes[0].axis is zero",
+        ),
+        edit(
+            "radius = 1.0\nmaterial = \"m\"",
+            "radius = 1.0\nmaterial = \"m\"\ntangent = { along = [0.0, 0.0, 0.0] }",
+            "shapes[0].tangent.along is zero",
+        ),
+        edit(
+            "file = \"tri.obj\"",
+            "file = \"tri.obj\"\nscale = 0.0",
+            "shapes[1].scale = 0: expected a finite number > 0",
+        ),
         // Lights.
-        edit("edge2 = [2.0, 0.0, 0.0]\nradiance", "edge2 = [0.0, 0.0, 4.0]\nradiance", "lights[0]: edge1 = [0, 0, 2] and edge2 = [0, 0, 4] span no area"),
+        edit(
+            "edge2 = [2.0, 0.0, 0.0]\nradiance",
+            "edge2 = [0.0, 0.0, 4.0]\nradiance",
+            "lights[0]: edge1 = [0, 0, 2] and edge2 = [0, 0, 4] span no area",
+        ),
         edit("radiance = 5.0", "radiance = -5.0", "lights[0].radiance = [-5, -5, -5]: expected finite radiance >= 0"),
         edit("radiance = 5.0", "radiance = 0.0", "lights[0].radiance is zero: expected a light that emits"),
         edit("radiance = 5.0", "radiance = nan", "lights[0].radiance = [NaN, NaN, NaN]"),
@@ -139,25 +171,40 @@ fn cases() -> Vec<Case> {
         obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1", "tri.obj:3: expected three numbers: `v x y z`"),
         obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nf 1 2 9\n", "tri.obj:4: `9` refers to vertex 9, but the file has 3"),
         obj(b"v nan -1 -2\nv 1 -1 -2\nv 0 1 -2\nf 1 2 3\n", "tri.obj: object `unnamed_object`: vertex 1 is not finite"),
-        obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nvn 0 0 1\nvn nan 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n", "tri.obj: object `unnamed_object`: the normal of vertex 2 is not finite"),
-        obj(b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nvt 0 0\nvt 1 0\nvt 0 inf\nf 1/1 2/2 3/3\n", "tri.obj: object `unnamed_object`: the texture coordinate of vertex 3 is not finite"),
+        obj(
+            b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nvn 0 0 1\nvn nan 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n",
+            "tri.obj: object `unnamed_object`: the normal of vertex 2 is not finite",
+        ),
+        obj(
+            b"v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nvt 0 0\nvt 1 0\nvt 0 inf\nf 1/1 2/2 3/3\n",
+            "tri.obj: object `unnamed_object`: the texture coordinate of vertex 3 is not finite",
+        ),
         Case {
             scene: GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
-            files: vec![("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()), ("tri.mtl", b"newmtl x\nKd 0 1\n".to_vec())],
+            files: vec![
+                ("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()),
+                ("tri.mtl", b"newmtl x\nKd 0 1\n".to_vec()),
+            ],
             args: vec![],
             message: "tri.mtl:2: Kd needs three numbers (r g b)",
             code: 1,
         },
         Case {
             scene: GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
-            files: vec![("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()), ("tri.mtl", b"newmtl x\nKs 2 2 2\n".to_vec())],
+            files: vec![
+                ("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()),
+                ("tri.mtl", b"newmtl x\nKs 2 2 2\n".to_vec()),
+            ],
             args: vec![],
             message: "tri.mtl: material `x`: rs = [2, 2, 2]",
             code: 1,
         },
         Case {
             scene: GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
-            files: vec![("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()), ("tri.mtl", b"newmtl x\nKd 0.5 0.5 0.5\nNs shiny\n".to_vec())],
+            files: vec![
+                ("tri.obj", b"mtllib tri.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\n".to_vec()),
+                ("tri.mtl", b"newmtl x\nKd 0.5 0.5 0.5\nNs shiny\n".to_vec()),
+            ],
             args: vec![],
             message: "tri.mtl:3: Ns: expected a number",
             code: 1,
@@ -213,7 +260,10 @@ fn every_bad_input_is_refused_clearly_and_leaves_nothing_behind() {
         assert!(stderr.contains(case.message), "case {i}: expected `{}` in: {stderr}", case.message);
         assert!(!stderr.contains("panicked"), "case {i}: {stderr}");
         if case.code == 1 && !case.args.iter().any(|a| a.starts_with('-')) {
-            assert!(stderr.contains("scene.toml") || stderr.contains("tri.") || stderr.contains("sky.exr"), "case {i} names no file: {stderr}");
+            assert!(
+                stderr.contains("scene.toml") || stderr.contains("tri.") || stderr.contains("sky.exr"),
+                "case {i} names no file: {stderr}"
+            );
         }
         let after: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(before.len(), after.len(), "case {i} left files behind: {after:?}");
@@ -232,7 +282,12 @@ fn an_obj_too_large_to_frame_is_refused() {
     let o = lobe(&dir, &["render", "huge.obj", "-o", "out.exr", "--spp", "1", "--width", "8", "--height", "8"]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("huge.obj: the mesh is 2.236e30 across") && stderr.contains("expected at most 1e7") && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("huge.obj: the mesh is 2.236e30 across")
+            && stderr.contains("expected at most 1e7")
+            && !stderr.contains("panicked"),
+        "{stderr}"
+    );
     assert!(!dir.join("out.exr").exists());
     let o = lobe(&dir, &["render", "small.obj", "-o", "out.exr", "--spp", "1", "--width", "8", "--height", "8"]);
     assert!(o.status.success() && dir.join("out.exr").exists(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -242,8 +297,16 @@ fn an_obj_too_large_to_frame_is_refused() {
 #[test]
 fn degenerate_triangles_and_a_missing_mtl_are_warnings() {
     let dir = scratch("warnings");
-    std::fs::write(dir.join("scene.toml"), GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1)).unwrap();
-    std::fs::write(dir.join("tri.obj"), "mtllib gone.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\nf 1 1 2\nf 2 2 2\n").unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        GOOD.replacen("file = \"tri.obj\"\nmaterial = \"m\"", "file = \"tri.obj\"", 1),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("tri.obj"),
+        "mtllib gone.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl x\nf 1 2 3\nf 1 1 2\nf 2 2 2\n",
+    )
+    .unwrap();
     let o = lobe(&dir, &["render", "scene.toml", "-o", "out.exr"]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
@@ -274,7 +337,11 @@ fn a_scene_without_light_is_a_warning() {
 #[test]
 fn ctrl_c_writes_the_image_so_far() {
     let dir = scratch("interrupt");
-    std::fs::write(dir.join("scene.toml"), GOOD.replace("width = 16\nheight = 12", "width = 160\nheight = 120").replace("spp = 2", "spp = 100000")).unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        GOOD.replace("width = 16\nheight = 12", "width = 160\nheight = 120").replace("spp = 2", "spp = 100000"),
+    )
+    .unwrap();
     std::fs::write(dir.join("tri.obj"), TRI).unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_lobe"))
         .current_dir(&dir)
@@ -302,12 +369,17 @@ fn ctrl_c_writes_the_image_so_far() {
 #[test]
 fn non_finite_samples_are_dropped_counted_and_reported() {
     let dir = scratch("nonfinite");
-    std::fs::write(dir.join("scene.toml"), GOOD.replacen("radiance = 0.5", "radiance = 3.4e38", 1).replace("spp = 2", "spp = 16")).unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        GOOD.replacen("radiance = 0.5", "radiance = 3.4e38", 1).replace("spp = 2", "spp = 16"),
+    )
+    .unwrap();
     std::fs::write(dir.join("tri.obj"), TRI).unwrap();
     let o = lobe(&dir, &["render", "scene.toml", "-o", "out.exr", "--stats", "stats.json", "--sampling", "lobe"]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
-    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).unwrap()).unwrap();
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).unwrap()).unwrap();
     let dropped = stats["nonfinite_samples"].as_u64().unwrap();
     assert!(dropped > 0, "{stats}");
     assert!(stderr.contains(&format!("{dropped} non-finite samples dropped")), "{stderr}");

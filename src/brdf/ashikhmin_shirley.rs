@@ -83,7 +83,8 @@ impl AshikhminShirley {
             return Vec3::ZERO;
         }
         let hv = HalfVector::new(wo, wi);
-        schlick_fresnel(self.rs, self.fresnel * hv.one_minus_k_dot_h) * (self.lobe_pdf_at(hv.h, hv.k_dot_h) / wo.z.max(wi.z))
+        schlick_fresnel(self.rs, self.fresnel * hv.one_minus_k_dot_h)
+            * (self.lobe_pdf_at(hv.h, hv.k_dot_h) / wo.z.max(wi.z))
     }
 
     /// The diffuse term rho_d (eq. 5).
@@ -364,7 +365,10 @@ mod tests {
             assert!(dielectric.lobe_probability(0.05, sampling) > w, "Fresnel raises w toward grazing");
             assert_eq!(metal(10.0, 10.0).lobe_probability(0.3, sampling), 1.0);
         }
-        assert!(dielectric.lobe_probability(0.05, Sampling::MisAlbedo) > dielectric.lobe_probability(0.05, Sampling::MisFresnel));
+        assert!(
+            dielectric.lobe_probability(0.05, Sampling::MisAlbedo)
+                > dielectric.lobe_probability(0.05, Sampling::MisFresnel)
+        );
         assert_eq!(metal(10.0, 10.0).lobe_probability(0.3, Sampling::MisHalf), 0.5);
     }
 }

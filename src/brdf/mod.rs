@@ -169,7 +169,11 @@ fn check_exponent(parameter: &'static str, value: f32) -> Result<f32, ParamError
         Err(ParamError { parameter, value: value.to_string(), expected: "a finite exponent >= 0" })
     } else if value > MAX_EXPONENT {
         // As 1e31, not its 32 digits.
-        Err(ParamError { parameter, value: format!("{value:e}"), expected: "an exponent <= 1e30 (a sharper lobe's peak overflows f32)" })
+        Err(ParamError {
+            parameter,
+            value: format!("{value:e}"),
+            expected: "an exponent <= 1e30 (a sharper lobe's peak overflows f32)",
+        })
     } else {
         Ok(value)
     }

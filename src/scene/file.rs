@@ -63,7 +63,15 @@ pub struct RenderDesc {
 
 impl Default for RenderDesc {
     fn default() -> Self {
-        Self { spp: 64, max_bounces: 8, rr_depth: crate::integrator::RR_DEPTH, sampling: "mis".into(), sampler: "multijitter".into(), seed: 0, clamp: None }
+        Self {
+            spp: 64,
+            max_bounces: 8,
+            rr_depth: crate::integrator::RR_DEPTH,
+            sampling: "mis".into(),
+            sampler: "multijitter".into(),
+            seed: 0,
+            clamp: None,
+        }
     }
 }
 

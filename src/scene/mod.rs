@@ -35,8 +35,12 @@ impl Camera {
         // Scaled to its largest component first, so that a distance past 1e19 does not
         // overflow the squared length and read as no direction at all.
         let to = look_at - position;
-        let forward = (to / to.abs().max_element()).try_normalize().ok_or_else(|| anyhow!("camera.look_at equals camera.position: expected a point to look at"))?;
-        let right = forward.cross(up).try_normalize().ok_or_else(|| anyhow!("camera.up = {up} is parallel to the view direction (or zero): expected an up vector across it"))?;
+        let forward = (to / to.abs().max_element())
+            .try_normalize()
+            .ok_or_else(|| anyhow!("camera.look_at equals camera.position: expected a point to look at"))?;
+        let right = forward.cross(up).try_normalize().ok_or_else(|| {
+            anyhow!("camera.up = {up} is parallel to the view direction (or zero): expected an up vector across it")
+        })?;
         let tan_half_fov = (0.5 * fov_y_degrees.to_radians()).tan();
         Ok(Self { position, forward, right, up: right.cross(forward), tan_half_fov })
     }
@@ -162,7 +166,11 @@ impl Builder {
             position[original as usize] = bvh_index as u32;
         }
         // Only quads and mesh triangles are made emitters.
-        let area: Vec<AreaLight> = self.emitters.iter().filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance)).collect();
+        let area: Vec<AreaLight> = self
+            .emitters
+            .iter()
+            .filter_map(|&(p, radiance)| AreaLight::new(position[p as usize], self.primitives[p as usize], radiance))
+            .collect();
         let mut warnings = self.warnings;
         // Legal, and what a user who forgot the light would get without a word.
         if area.is_empty() && environment.as_ref().is_none_or(|e| e.mean_radiance() == Vec3::ZERO) {
@@ -175,7 +183,8 @@ impl Builder {
         // a light sample, uniform over the sphere, spent half its draws below the surface and a
         // share of every pixel's samples taken from the other lights. Not with the lobe-only
         // strategy: its density vanishes away from the lobe where a diffuse term does not.
-        let sample_environment = !matches!(environment, Some(Environment::Constant(_))) || settings.sampling == Sampling::Lobe;
+        let sample_environment =
+            !matches!(environment, Some(Environment::Constant(_))) || settings.sampling == Sampling::Lobe;
         let lights = Lights::new(area, environment, radius, sample_environment);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
         Scene {
@@ -209,18 +218,29 @@ fn point(p: [f64; 3], origin: DVec3, reach: f32, key: &str) -> Result<Vec3> {
     }
     // Huge numbers as 1e300, not their 301 digits.
     let shown = p.map(|x| if x.abs() >= 1e16 { format!("{x:e}") } else { x.to_string() });
-    bail!("{key} = [{}]: expected finite numbers within {reach:e} of camera.position (lobe's geometry is f32)", shown.join(", "))
+    bail!(
+        "{key} = [{}]: expected finite numbers within {reach:e} of camera.position (lobe's geometry is f32)",
+        shown.join(", ")
+    )
 }
 
 /// A sphere's or cylinder's radius: positive and at most `MAX_EXTENT`.
 fn radius_of(r: f32, key: &str) -> Result<f32> {
     let r = positive(r, &format!("{key}.radius"))?;
-    if r <= MAX_EXTENT { Ok(r) } else { bail!("{key}.radius = {r:.3e}: expected at most {MAX_EXTENT:e} (lobe's geometry is f32)") }
+    if r <= MAX_EXTENT {
+        Ok(r)
+    } else {
+        bail!("{key}.radius = {r:.3e}: expected at most {MAX_EXTENT:e} (lobe's geometry is f32)")
+    }
 }
 
 /// An edge or axis: finite and at most `MAX_EXTENT` in every component.
 fn extent(v: Vec3, key: &str) -> Result<Vec3> {
-    if v.is_finite() && v.abs().max_element() <= MAX_EXTENT { Ok(v) } else { bail!("{key} = {v}: expected finite numbers of at most {MAX_EXTENT:e} (lobe's geometry is f32)") }
+    if v.is_finite() && v.abs().max_element() <= MAX_EXTENT {
+        Ok(v)
+    } else {
+        bail!("{key} = {v}: expected finite numbers of at most {MAX_EXTENT:e} (lobe's geometry is f32)")
+    }
 }
 
 fn vec3(v: [f32; 3], key: &str) -> Result<Vec3> {
@@ -261,7 +281,11 @@ pub fn parse_override(s: &str) -> Result<(Vec<String>, toml::Value)> {
 
 /// Applies `-D` overrides to a parsed scene table and reads the result as a scene file;
 /// `what` names the scene in the error.
-fn file_with_overrides(mut table: toml::Table, overrides: &[(Vec<String>, toml::Value)], what: &str) -> Result<SceneFile> {
+fn file_with_overrides(
+    mut table: toml::Table,
+    overrides: &[(Vec<String>, toml::Value)],
+    what: &str,
+) -> Result<SceneFile> {
     for (key, value) in overrides {
         apply_override(&mut table, key, value.clone())?;
     }
@@ -314,7 +338,10 @@ impl Scene {
         let lookup = |name: &str, key: &str| {
             names.get(name).copied().ok_or_else(|| {
                 let known: Vec<&str> = names.keys().map(String::as_str).collect();
-                anyhow!("{key}.material = \"{name}\": no such material (defined: {})", if known.is_empty() { "none".into() } else { known.join(", ") })
+                anyhow!(
+                    "{key}.material = \"{name}\": no such material (defined: {})",
+                    if known.is_empty() { "none".into() } else { known.join(", ") }
+                )
             })
         };
         for (i, desc) in file.shapes.iter().enumerate() {
@@ -329,7 +356,12 @@ impl Scene {
             if radiance == Vec3::ZERO {
                 bail!("{key}.radiance is zero: expected a light that emits");
             }
-            let shape = b.add_shape(Shape { material: black, tangent: TangentRule::Along(Vec3::X), rotation: Vec2::X, mesh: None });
+            let shape = b.add_shape(Shape {
+                material: black,
+                tangent: TangentRule::Along(Vec3::X),
+                rotation: Vec2::X,
+                mesh: None,
+            });
             let p = b.add(prim, shape);
             b.emitters.push((p, radiance));
         }
@@ -380,12 +412,30 @@ fn settings(file: &SceneFile) -> Result<Settings> {
         positive(c, "render.clamp")?;
     }
     let sampling = Sampling::from_name(&r.sampling).ok_or_else(|| {
-        anyhow!("render.sampling = \"{}\": expected one of {}", r.sampling, Sampling::names().collect::<Vec<_>>().join(", "))
+        anyhow!(
+            "render.sampling = \"{}\": expected one of {}",
+            r.sampling,
+            Sampling::names().collect::<Vec<_>>().join(", ")
+        )
     })?;
     let sampler = crate::sampler::SamplerKind::from_name(&r.sampler).ok_or_else(|| {
-        anyhow!("render.sampler = \"{}\": expected one of {}", r.sampler, crate::sampler::SamplerKind::names().collect::<Vec<_>>().join(", "))
+        anyhow!(
+            "render.sampler = \"{}\": expected one of {}",
+            r.sampler,
+            crate::sampler::SamplerKind::names().collect::<Vec<_>>().join(", ")
+        )
     })?;
-    Ok(Settings { width: w, height: h, spp: r.spp, max_bounces: r.max_bounces, rr_depth: r.rr_depth, sampling, sampler, seed: r.seed, clamp: r.clamp })
+    Ok(Settings {
+        width: w,
+        height: h,
+        spp: r.spp,
+        max_bounces: r.max_bounces,
+        rr_depth: r.rr_depth,
+        sampling,
+        sampler,
+        seed: r.seed,
+        clamp: r.clamp,
+    })
 }
 
 /// Refuses a film before anything is allocated for it.
@@ -407,13 +457,18 @@ pub fn check_resolution(w: u32, h: u32) -> Result<()> {
 
 fn material(desc: &MaterialDesc) -> Result<Material> {
     Ok(match *desc {
-        MaterialDesc::AshikhminShirley { rs, rd, nu, nv } => Material::AshikhminShirley(AshikhminShirley::new(rs.to_vec3(), rd.to_vec3(), nu, nv)?),
+        MaterialDesc::AshikhminShirley { rs, rd, nu, nv } => {
+            Material::AshikhminShirley(AshikhminShirley::new(rs.to_vec3(), rd.to_vec3(), nu, nv)?)
+        }
         MaterialDesc::Lambert { rd } => Material::Lambert(Lambert::new(rd.to_vec3())?),
     })
 }
 
 fn quad(corner: Vec3, edge1: [f32; 3], edge2: [f32; 3], key: &str) -> Result<Primitive> {
-    let (edge1, edge2) = (extent(Vec3::from_array(edge1), &format!("{key}.edge1"))?, extent(Vec3::from_array(edge2), &format!("{key}.edge2"))?);
+    let (edge1, edge2) = (
+        extent(Vec3::from_array(edge1), &format!("{key}.edge1"))?,
+        extent(Vec3::from_array(edge2), &format!("{key}.edge2"))?,
+    );
     let area = edge1.cross(edge2).length();
     if !(area > 0.0) {
         bail!("{key}: edge1 = {edge1} and edge2 = {edge2} span no area: expected two non-parallel edges");
@@ -425,12 +480,16 @@ fn tangent_rule(desc: Option<TangentDesc>, default: TangentRule, key: &str) -> R
     Ok(match desc {
         None => default,
         Some(TangentDesc::Named(TangentName::Uv)) => TangentRule::Uv,
-        Some(TangentDesc::Around { around }) => {
-            TangentRule::Around(vec3(around, &format!("{key}.tangent.around"))?.try_normalize().ok_or_else(|| anyhow!("{key}.tangent.around is zero: expected an axis"))?)
-        }
-        Some(TangentDesc::Along { along }) => {
-            TangentRule::Along(vec3(along, &format!("{key}.tangent.along"))?.try_normalize().ok_or_else(|| anyhow!("{key}.tangent.along is zero: expected a direction"))?)
-        }
+        Some(TangentDesc::Around { around }) => TangentRule::Around(
+            vec3(around, &format!("{key}.tangent.around"))?
+                .try_normalize()
+                .ok_or_else(|| anyhow!("{key}.tangent.around is zero: expected an axis"))?,
+        ),
+        Some(TangentDesc::Along { along }) => TangentRule::Along(
+            vec3(along, &format!("{key}.tangent.along"))?
+                .try_normalize()
+                .ok_or_else(|| anyhow!("{key}.tangent.along is zero: expected a direction"))?,
+        ),
     })
 }
 
@@ -442,13 +501,24 @@ fn rotation(degrees: f32, key: &str) -> Result<Vec2> {
     Ok(Vec2::new(c, s))
 }
 
-fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, origin: DVec3, key: &str, lookup: &dyn Fn(&str, &str) -> Result<u32>) -> Result<()> {
+fn add_shape(
+    b: &mut Builder,
+    desc: &ShapeDesc,
+    dir: &Path,
+    origin: DVec3,
+    key: &str,
+    lookup: &dyn Fn(&str, &str) -> Result<u32>,
+) -> Result<()> {
     match desc {
         ShapeDesc::Sphere { center, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
             let tangent = tangent_rule(*tangent, TangentRule::Around(Vec3::Y), key)?;
-            let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
-            let prim = Primitive::Sphere { center: point(*center, origin, MAX_EXTENT, &format!("{key}.center"))?, radius: radius_of(*radius, key)? };
+            let shape =
+                b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let prim = Primitive::Sphere {
+                center: point(*center, origin, MAX_EXTENT, &format!("{key}.center"))?,
+                radius: radius_of(*radius, key)?,
+            };
             b.add(prim, shape);
         }
         ShapeDesc::Cylinder { base, axis, radius, material, tangent, tangent_rotation } => {
@@ -459,8 +529,14 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, origin: DVec3, key: 
                 bail!("{key}.axis is zero: expected the vector from the bottom centre to the top centre");
             }
             let tangent = tangent_rule(*tangent, TangentRule::Around(axis / height), key)?;
-            let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
-            let prim = Primitive::Cylinder { base: point(*base, origin, MAX_EXTENT, &format!("{key}.base"))?, axis: axis / height, height, radius: radius_of(*radius, key)? };
+            let shape =
+                b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let prim = Primitive::Cylinder {
+                base: point(*base, origin, MAX_EXTENT, &format!("{key}.base"))?,
+                axis: axis / height,
+                height,
+                radius: radius_of(*radius, key)?,
+            };
             b.add(prim, shape);
         }
         ShapeDesc::Quad { corner, edge1, edge2, material, tangent, tangent_rotation } => {
@@ -468,7 +544,8 @@ fn add_shape(b: &mut Builder, desc: &ShapeDesc, dir: &Path, origin: DVec3, key: 
             let prim = quad(point(*corner, origin, MAX_EXTENT, &format!("{key}.corner"))?, *edge1, *edge2, key)?;
             let Primitive::Quad { edge1, .. } = prim else { unreachable!() };
             let tangent = tangent_rule(*tangent, TangentRule::Along(edge1.normalize()), key)?;
-            let shape = b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let shape =
+                b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
             b.add(prim, shape);
         }
         ShapeDesc::Mesh { file, material, translate, scale, rotate_y, tangent, tangent_rotation } => {

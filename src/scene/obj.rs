@@ -97,7 +97,8 @@ fn available_memory() -> Option<u64> {
     Some(kib * 1024)
 }
 
-const LOAD_OPTIONS: tobj::LoadOptions = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+const LOAD_OPTIONS: tobj::LoadOptions =
+    tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
 
 /// An OBJ as tobj read it.
 struct Loaded {
@@ -135,16 +136,21 @@ fn read(path: &Path) -> Result<Loaded> {
     let file = std::fs::File::open(path).map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
     // A last guard for inputs that make tobj itself panic: an error, never a crash. (After a
     // panic the cells above are dropped unread.)
-    let loaded = std::panic::catch_unwind(AssertUnwindSafe(|| tobj::load_obj_buf(&mut BufReader::new(file), &LOAD_OPTIONS, load_mtl)))
-        .map_err(|_| anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display()))?;
+    let loaded = std::panic::catch_unwind(AssertUnwindSafe(|| {
+        tobj::load_obj_buf(&mut BufReader::new(file), &LOAD_OPTIONS, load_mtl)
+    }))
+    .map_err(|_| {
+        anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display())
+    })?;
     if let Some(e) = colour_error.into_inner() {
         return Err(e);
     }
     let mtl_files = mtl_files.into_inner();
-    let (models, materials) = loaded.map_err(|e| match std::fs::read(path).ok().and_then(|text| locate_error(&text)) {
-        Some((line, expected)) => anyhow!("{}:{line}: {expected} (tobj: {e})", path.display()),
-        None => anyhow!("{}: not a readable OBJ ({e})", path.display()),
-    })?;
+    let (models, materials) =
+        loaded.map_err(|e| match std::fs::read(path).ok().and_then(|text| locate_error(&text)) {
+            Some((line, expected)) => anyhow!("{}:{line}: {expected} (tobj: {e})", path.display()),
+            None => anyhow!("{}: not a readable OBJ ({e})", path.display()),
+        })?;
     if models.iter().all(|m| m.mesh.indices.is_empty()) {
         bail!("{}: no faces: expected an OBJ with at least one triangle", path.display());
     }
@@ -157,7 +163,12 @@ fn read(path: &Path) -> Result<Loaded> {
 /// at that line) — or none, and the error names no line.
 fn locate_error(text: &[u8]) -> Option<(usize, String)> {
     let lines: Vec<&[u8]> = text.split(|&b| b == b'\n').collect();
-    let key_count = |key: &str| lines.iter().filter(|l| l.split(u8::is_ascii_whitespace).find(|w| !w.is_empty()) == Some(key.as_bytes())).count();
+    let key_count = |key: &str| {
+        lines
+            .iter()
+            .filter(|l| l.split(u8::is_ascii_whitespace).find(|w| !w.is_empty()) == Some(key.as_bytes()))
+            .count()
+    };
     let totals = [key_count("v"), key_count("vt"), key_count("vn")];
     let mut seen = [0usize; 3];
     for (n, bytes) in lines.iter().enumerate() {
@@ -191,7 +202,8 @@ fn locate_error(text: &[u8]) -> Option<(usize, String)> {
 /// tobj checks a kind the file has none of only for its syntax.
 fn reference_error(word: &str, seen: [usize; 3], total: [usize; 3]) -> Option<String> {
     let parts: Vec<&str> = word.split('/').collect();
-    let syntax = || Some(format!("`{word}`: expected vertex references v, v/vt, v//vn or v/vt/vn, each a nonzero integer"));
+    let syntax =
+        || Some(format!("`{word}`: expected vertex references v, v/vt, v//vn or v/vt/vn, each a nonzero integer"));
     if parts.len() > 3 || parts.iter().any(|p| !p.is_empty() && p.parse::<i64>().is_err()) {
         return syntax();
     }
@@ -204,9 +216,16 @@ fn reference_error(word: &str, seen: [usize; 3], total: [usize; 3]) -> Option<St
         if i == 0 {
             return syntax();
         }
-        let (exists, have) = if i > 0 { (i as usize <= total[k], format!("the file has {}", total[k])) } else { (i.unsigned_abs() as usize <= seen[k], format!("only {} come before this line", seen[k])) };
+        let (exists, have) = if i > 0 {
+            (i as usize <= total[k], format!("the file has {}", total[k]))
+        } else {
+            (i.unsigned_abs() as usize <= seen[k], format!("only {} come before this line", seen[k]))
+        };
         if !exists {
-            return Some(format!("`{word}` refers to {} {i}, but {have}", ["vertex", "texture coordinate", "normal"][k]));
+            return Some(format!(
+                "`{word}` refers to {} {i}, but {have}",
+                ["vertex", "texture coordinate", "normal"][k]
+            ));
         }
     }
     None
@@ -214,25 +233,36 @@ fn reference_error(word: &str, seen: [usize; 3], total: [usize; 3]) -> Option<St
 
 /// The default material of meshes without one: a grey, lightly polished dielectric.
 pub fn default_material() -> Material {
-    Material::AshikhminShirley(AshikhminShirley::new(Vec3::splat(0.04), Vec3::splat(0.6), 200.0, 200.0).expect("valid constants"))
+    Material::AshikhminShirley(
+        AshikhminShirley::new(Vec3::splat(0.04), Vec3::splat(0.6), 200.0, 200.0).expect("valid constants"),
+    )
 }
 
 fn mtl_material(m: &tobj::Material, mtl: &str) -> Result<(Material, Option<Vec3>, Option<f32>)> {
     let key = |k: &str| format!("{mtl}: material `{}`: {k}", m.name);
     let rgb = |v: Option<[f32; 3]>| v.map(Vec3::from_array);
     let param = |name: &str| -> Result<Option<f32>> {
-        m.unknown_param.get(name).map(|v| v.trim().parse::<f32>().map_err(|_| anyhow!("{} = {v}: expected a number", key(name)))).transpose()
+        m.unknown_param
+            .get(name)
+            .map(|v| v.trim().parse::<f32>().map_err(|_| anyhow!("{} = {v}: expected a number", key(name))))
+            .transpose()
     };
     let rd = rgb(m.diffuse).unwrap_or(Vec3::splat(0.5));
     let material = if m.specular.is_some() || m.shininess.is_some() {
         let n = m.shininess.unwrap_or(0.0);
         let (nu, nv) = (param("Nu")?.unwrap_or(n), param("Nv")?.unwrap_or(n));
         let rs = rgb(m.specular).unwrap_or(Vec3::splat(0.04));
-        Material::AshikhminShirley(AshikhminShirley::new(rs, rd, nu, nv).map_err(|e| anyhow!("{}", key(&e.to_string())))?)
+        Material::AshikhminShirley(
+            AshikhminShirley::new(rs, rd, nu, nv).map_err(|e| anyhow!("{}", key(&e.to_string())))?,
+        )
     } else {
         Material::Lambert(Lambert::new(rd).map_err(|e| anyhow!("{}", key(&e.to_string())))?)
     };
-    let emission = m.unknown_param.get("Ke").map(|v| parse_rgb(v).ok_or_else(|| anyhow!("{} = {v}: expected three numbers", key("Ke")))).transpose()?;
+    let emission = m
+        .unknown_param
+        .get("Ke")
+        .map(|v| parse_rgb(v).ok_or_else(|| anyhow!("{} = {v}: expected three numbers", key("Ke"))))
+        .transpose()?;
     let emission = emission.or(rgb(m.emissive)).filter(|e| *e != Vec3::ZERO);
     if let Some(e) = emission
         && (!e.is_finite() || e.min_element() < 0.0)
@@ -253,7 +283,14 @@ fn parse_rgb(s: &str) -> Option<Vec3> {
 }
 
 /// Adds the meshes of `path` to the builder.
-pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, rule: Option<TangentRule>, rotation: Vec2) -> Result<()> {
+pub fn load(
+    b: &mut Builder,
+    path: &Path,
+    t: &Transform,
+    material: Option<u32>,
+    rule: Option<TangentRule>,
+    rotation: Vec2,
+) -> Result<()> {
     let Loaded { models, materials, mtl_files } = read(path)?;
     let mtl_materials = match materials {
         Ok(m) => m,
@@ -284,7 +321,8 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
             (None, Some(&(m, e, r))) => (m, e, r),
             (None, None) => (default, None, None),
         };
-        let positions: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| q * (Vec3::new(p[0], p[1], p[2]) * t.scale) + t.translate).collect();
+        let positions: Vec<Vec3> =
+            mesh.positions.chunks_exact(3).map(|p| q * (Vec3::new(p[0], p[1], p[2]) * t.scale) + t.translate).collect();
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
             bail!("{}: object `{}`: vertex {} is not finite", path.display(), model.name, i + 1);
         }
@@ -302,10 +340,16 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
         // and a NaN texture coordinate silently dropped its UV tangents.
         for (what, values, width) in [("normal", &mesh.normals, 3), ("texture coordinate", &mesh.texcoords, 2)] {
             if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                bail!("{}: object `{}`: the {what} of vertex {} is not finite", path.display(), model.name, i / width + 1);
+                bail!(
+                    "{}: object `{}`: the {what} of vertex {} is not finite",
+                    path.display(),
+                    model.name,
+                    i / width + 1
+                );
             }
         }
-        let mut normals: Vec<Vec3> = mesh.normals.chunks_exact(3).map(|n| (q * Vec3::new(n[0], n[1], n[2])).normalize_or_zero()).collect();
+        let mut normals: Vec<Vec3> =
+            mesh.normals.chunks_exact(3).map(|n| (q * Vec3::new(n[0], n[1], n[2])).normalize_or_zero()).collect();
         if normals.len() != positions.len() || normals.contains(&Vec3::ZERO) {
             normals.clear(); // flat shading
         }
@@ -321,7 +365,13 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
         let first_vertex = u32::try_from(b.vertices.positions.len())
             .ok()
             .filter(|&n| n as usize + positions.len() <= u32::MAX as usize)
-            .ok_or_else(|| anyhow!("{}: object `{}`: the scene's meshes would hold more than 2³² − 1 vertices: expected fewer", path.display(), model.name))?;
+            .ok_or_else(|| {
+                anyhow!(
+                    "{}: object `{}`: the scene's meshes would hold more than 2³² − 1 vertices: expected fewer",
+                    path.display(),
+                    model.name
+                )
+            })?;
         b.vertices.positions.extend_from_slice(&positions);
         for f in mesh.indices.chunks_exact(3) {
             let idx = [f[0], f[1], f[2]].map(|i| rank[i as usize]);
@@ -332,7 +382,8 @@ pub fn load(b: &mut Builder, path: &Path, t: &Transform, material: Option<u32>, 
             }
             if has_uvs {
                 // dP/du from the triangle's texture-coordinate deltas, summed per vertex.
-                let (du1, du2) = (uvs[idx[1] as usize] - uvs[idx[0] as usize], uvs[idx[2] as usize] - uvs[idx[0] as usize]);
+                let (du1, du2) =
+                    (uvs[idx[1] as usize] - uvs[idx[0] as usize], uvs[idx[2] as usize] - uvs[idx[0] as usize]);
                 let det = du1.x * du2.y - du1.y * du2.x;
                 if det != 0.0 {
                     let dpdu = ((v[1] - v[0]) * du2.y - (v[2] - v[0]) * du1.y) / det;
@@ -442,10 +493,30 @@ edge1 = [{:?}, {:?}, {:?}]
 edge2 = [{:?}, {:?}, {:?}]
 radiance = 15.0
 "#,
-        eye.x, eye.y, eye.z, center.x, center.y, center.z, abs.display().to_string(), corner.x, corner.y, corner.z, e1.x, e1.y, e1.z, e2.x, e2.y, e2.z
+        eye.x,
+        eye.y,
+        eye.z,
+        center.x,
+        center.y,
+        center.z,
+        abs.display().to_string(),
+        corner.x,
+        corner.y,
+        corner.z,
+        e1.x,
+        e1.y,
+        e1.z,
+        e2.x,
+        e2.y,
+        e2.z
     );
-    let table: toml::Table = toml::from_str(&text).map_err(|e| anyhow!("{}: cannot frame the mesh in a default scene: {e}", path.display()))?;
-    let file = super::file_with_overrides(table, overrides, &format!("{} (default scene after -D overrides)", path.display()))?;
+    let table: toml::Table = toml::from_str(&text)
+        .map_err(|e| anyhow!("{}: cannot frame the mesh in a default scene: {e}", path.display()))?;
+    let file = super::file_with_overrides(
+        table,
+        overrides,
+        &format!("{} (default scene after -D overrides)", path.display()),
+    )?;
     super::Scene::from_file(file, Path::new(".")).with_context(|| format!("{}", path.display()))
 }
 
@@ -456,7 +527,10 @@ mod tests {
     #[test]
     fn an_obj_too_large_for_memory_is_refused_before_reading() {
         let e = check_fits(Path::new("huge.obj"), 3 << 30, 16 << 30).unwrap_err().to_string();
-        assert_eq!(e, "huge.obj: loading it would need about 24.0 GiB (8× its 3.0 GiB), more than the 16.0 GiB available");
+        assert_eq!(
+            e,
+            "huge.obj: loading it would need about 24.0 GiB (8× its 3.0 GiB), more than the 16.0 GiB available"
+        );
         assert!(check_fits(Path::new("ok.obj"), 1 << 30, 16 << 30).is_ok());
         assert!(available_memory().is_none_or(|m| m > 0));
     }

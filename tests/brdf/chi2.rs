@@ -52,8 +52,10 @@ impl Grid {
     /// then misjudges the cell by ~15 % (seen at n = 400, θo = 89°).
     fn integrate(&self, density: impl Fn(DVec2) -> f64) -> Vec<f64> {
         const SUB: usize = 4;
-        const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
-        const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+        const X: [f64; 4] =
+            [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+        const W: [f64; 4] =
+            [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
         let nodes: Vec<(f64, f64)> = (0..SUB)
             .flat_map(|k| {
                 X.iter().zip(W).flat_map(move |(&x, w)| {
@@ -197,7 +199,8 @@ fn mixture_fits_its_pdf() {
 fn lobe_fits_its_pdf() {
     for (k, (nu, nv)) in [(10.0, 10.0), (10.0, 100.0)].into_iter().enumerate() {
         for (j, theta) in VIEWS.into_iter().enumerate() {
-            let p = material_p_value(200 + (3 * k + j) as u64, ashikhmin_shirley(0.9, 0.0, nu, nv), theta, Sampling::Lobe);
+            let p =
+                material_p_value(200 + (3 * k + j) as u64, ashikhmin_shirley(0.9, 0.0, nu, nv), theta, Sampling::Lobe);
             assert_fits(p, &format!("lobe nu={nu} nv={nv} θo={theta}"));
         }
     }
@@ -215,7 +218,8 @@ fn cosine_fits_its_pdf() {
 /// 5 tests: half vectors for isotropic, anisotropic and extreme lobes.
 #[test]
 fn half_vectors_fit_p_h_in_the_lobe_scaled_domain() {
-    for (k, (nu, nv)) in [(10.0, 10.0), (400.0, 400.0), (10.0, 100.0), (1e4, 10.0), (1e6, 1e5)].into_iter().enumerate() {
+    for (k, (nu, nv)) in [(10.0, 10.0), (400.0, 400.0), (10.0, 100.0), (1e4, 10.0), (1e6, 1e5)].into_iter().enumerate()
+    {
         let m = as_params(ashikhmin_shirley(1.0, 0.0, nu, nv));
         let p = half_vector_p_value(400 + k as u64, &m, |u| m.sample_half_vector(u));
         assert_fits(p, &format!("half vector nu={nu} nv={nv}"));
@@ -273,4 +277,3 @@ fn direction_harness_rejects_the_known_bugs() {
     let m = as_params(ashikhmin_shirley(1.0, 0.0, 10.0, 10.0));
     assert_rejected(broken_lobe_p_value(601, &m, |u| cosine_weighted_half_vector(&m, u)), "pdf = D for D·cos θh");
 }
-

@@ -33,7 +33,10 @@ fn check_exponents(nu: f32, nv: f32) -> f64 {
                         albedo.max_element() <= bound,
                         "albedo {albedo} > {bound} for rs={rs} rd={rd} nu={nu} nv={nv} θo={theta} φo={phi}"
                     );
-                    assert!(specular.error < 1e-3, "quadrature did not converge: {specular:?} nu={nu} nv={nv} θo={theta}");
+                    assert!(
+                        specular.error < 1e-3,
+                        "quadrature did not converge: {specular:?} nu={nu} nv={nv} θo={theta}"
+                    );
                     largest = largest.max(albedo.max_element());
                 }
             }

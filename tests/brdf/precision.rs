@@ -19,7 +19,8 @@ fn reference(rs: f32, rd: f32, nu: f32, nv: f32, wo: Vec3, wi: Vec3) -> f64 {
     let kh = k1.dot(h);
     let fresnel = rs + (1.0 - rs) * (1.0 - kh).powi(5);
     let specular = ((nu + 1.0) * (nv + 1.0)).sqrt() / (8.0 * PI) * h.z.powf(e) / (kh * k1.z.max(k2.z)) * fresnel;
-    let diffuse = 28.0 * rd / (23.0 * PI) * (1.0 - rs) * (1.0 - (1.0 - k1.z / 2.0).powi(5)) * (1.0 - (1.0 - k2.z / 2.0).powi(5));
+    let diffuse =
+        28.0 * rd / (23.0 * PI) * (1.0 - rs) * (1.0 - (1.0 - k1.z / 2.0).powi(5)) * (1.0 - (1.0 - k2.z / 2.0).powi(5));
     specular + diffuse
 }
 
@@ -78,12 +79,18 @@ fn lobes_narrower_than_f32_directions_sample_as_mirrors() {
             let wo = super::view(theta, 20.0);
             let mut sum = 0.0f64;
             for _ in 0..4096 {
-                let s = m.sample(wo, Vec2::new(rng.random(), rng.random()), Sampling::Lobe).unwrap_or_else(|| panic!("E = {n}, θo = {theta}: sample dropped"));
+                let s = m
+                    .sample(wo, Vec2::new(rng.random(), rng.random()), Sampling::Lobe)
+                    .unwrap_or_else(|| panic!("E = {n}, θo = {theta}: sample dropped"));
                 assert!(s.pdf > 0.0 && s.weight().is_finite(), "{s:?}");
                 sum += s.weight().x as f64;
             }
             let mirror = 0.9 + 0.1 * (1.0 - wo.z as f64).powi(5);
-            assert!((sum / 4096.0 - mirror).abs() < 1e-3, "E = {n}, θo = {theta}: mean weight {} against {mirror}", sum / 4096.0);
+            assert!(
+                (sum / 4096.0 - mirror).abs() < 1e-3,
+                "E = {n}, θo = {theta}: mean weight {} against {mirror}",
+                sum / 4096.0
+            );
         }
     }
 }

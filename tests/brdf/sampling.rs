@@ -20,7 +20,8 @@ const STRATEGIES: [Sampling; 3] = [Sampling::Mis, Sampling::Lobe, Sampling::Cosi
 #[test]
 fn samples_agree_with_f_and_pdf() {
     let mut rng = rng(3);
-    let materials = [ashikhmin_shirley(0.05, 0.8, 400.0, 400.0), ashikhmin_shirley(0.5, 0.3, 10.0, 1000.0), lambert(0.5)];
+    let materials =
+        [ashikhmin_shirley(0.05, 0.8, 400.0, 400.0), ashikhmin_shirley(0.5, 0.3, 10.0, 1000.0), lambert(0.5)];
     for m in materials {
         let e_max = if let Material::AshikhminShirley(a) = m { a.nu().max(a.nv()) } else { 0.0 };
         for sampling in STRATEGIES {
@@ -42,7 +43,11 @@ fn samples_agree_with_f_and_pdf() {
             }
             let expect_specular = matches!(m, Material::AshikhminShirley(_)) && sampling != Sampling::Cosine;
             let expect_diffuse = matches!(m, Material::Lambert(_)) || sampling != Sampling::Lobe;
-            assert_eq!((drawn[0] > 0, drawn[1] > 0), (expect_specular, expect_diffuse), "{m:?} {sampling:?}: {drawn:?}");
+            assert_eq!(
+                (drawn[0] > 0, drawn[1] > 0),
+                (expect_specular, expect_diffuse),
+                "{m:?} {sampling:?}: {drawn:?}"
+            );
         }
     }
 }
@@ -184,7 +189,9 @@ fn stratified_numbers_stay_stratified_through_the_mixture() {
     let independent = rms(SamplerKind::Independent);
     for kind in [SamplerKind::Sobol, SamplerKind::Multijitter] {
         let stratified = rms(kind);
-        eprintln!("albedo {exact:.4}: RMS error of 256 samples, {kind:?} {stratified:.2e}, independent {independent:.2e}");
+        eprintln!(
+            "albedo {exact:.4}: RMS error of 256 samples, {kind:?} {stratified:.2e}, independent {independent:.2e}"
+        );
         assert!(stratified < 0.3 * independent, "{kind:?} {stratified:.3e} against independent {independent:.3e}");
     }
 }

@@ -57,7 +57,11 @@ fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
     assert!(matches!(s.accel.primitive(isect.primitive), Primitive::Sphere { .. }));
     let sp = s.shade(&isect, s.accel.hit(&isect, o, d), d);
     let wo = sp.frame.to_local(-d);
-    let Primitive::Quad { corner, edge1, edge2 } = s.accel.primitives().find(|p| matches!(p, Primitive::Quad { .. })).unwrap() else { unreachable!() };
+    let Primitive::Quad { corner, edge1, edge2 } =
+        s.accel.primitives().find(|p| matches!(p, Primitive::Quad { .. })).unwrap()
+    else {
+        unreachable!()
+    };
     let n_light = edge1.cross(edge2);
     let area = n_light.length() as f64;
     let n_light = n_light.normalize();
@@ -101,7 +105,8 @@ fn check(material: &str) {
             let i = (y * SIZE + x) as usize;
             let subpixels: Vec<Option<f64>> = (0..4)
                 .map(|k| {
-                    let film = Vec2::new(x as f32 + 0.25 + 0.5 * (k % 2) as f32, y as f32 + 0.25 + 0.5 * (k / 2) as f32);
+                    let film =
+                        Vec2::new(x as f32 + 0.25 + 0.5 * (k % 2) as f32, y as f32 + 0.25 + 0.5 * (k / 2) as f32);
                     radiance_at(&s, s.camera.direction(film, SIZE, SIZE))
                 })
                 .collect();
@@ -171,7 +176,8 @@ radiance = 10.0
             lo = -size / 2.0,
             hi = size / 2.0
         ));
-        let ground = s.accel.primitives().position(|p| matches!(p, Primitive::Quad { edge1, .. } if edge1.x == size)).unwrap();
+        let ground =
+            s.accel.primitives().position(|p| matches!(p, Primitive::Quad { edge1, .. } if edge1.x == size)).unwrap();
         let mut sampler = lobe::sampler::Sampler::new(lobe::sampler::SamplerKind::Independent, 1, 2, 3, 4);
         let mut shadowed = 0;
         for k in 0..2000 {

@@ -44,7 +44,9 @@ material = "m"
 
 /// The albedo at view angles 0..90° in 512 steps, for linear interpolation (isotropic lobes).
 fn albedo_table(m: &Material) -> Vec<f64> {
-    (0..=512).map(|i| directional_albedo(m, lobe::albedo::direction_from_degrees(90.0 * i as f64 / 512.0, 0.0)).value.x).collect()
+    (0..=512)
+        .map(|i| directional_albedo(m, lobe::albedo::direction_from_degrees(90.0 * i as f64 / 512.0, 0.0)).value.x)
+        .collect()
 }
 
 fn interpolate(table: &[f64], cos_theta: f32) -> f64 {
@@ -158,7 +160,12 @@ fn stratified_samplers_are_unbiased_and_beat_independent_samples() {
     let text = furnace_scene("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 100.0\nnv = 100.0", "mis");
     let table = albedo_table(&scene(&text).materials[0]);
     let replica = |sampler: &str, seed: u64| {
-        let o = lobe::scene::parse_overrides([format!("render.sampler=\"{sampler}\""), format!("render.seed={seed}"), "render.spp=64".into()]).unwrap();
+        let o = lobe::scene::parse_overrides([
+            format!("render.sampler=\"{sampler}\""),
+            format!("render.seed={seed}"),
+            "render.spp=64".into(),
+        ])
+        .unwrap();
         let s = lobe::scene::Scene::parse(&text, std::path::Path::new("furnace.toml"), &o).unwrap();
         let mean = render_film(&s, 2).mean();
         let (mut bias, mut se, mut n) = (0.0, 0.0, 0);
@@ -184,7 +191,10 @@ fn stratified_samplers_are_unbiased_and_beat_independent_samples() {
         let spread = (stratified.iter().map(|r| (r.0 - mean_bias).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
         assert!(mean_bias.abs() < 4.0 * spread, "{sampler}: mean bias {mean_bias:.2e}, standard error {spread:.2e}");
         let (mse_stratified, mse_independent) = (mse(&stratified), mse(&independent));
-        assert!(mse_stratified < 0.7 * mse_independent, "per-pixel MSE: {sampler} {mse_stratified:.3e}, independent {mse_independent:.3e}");
+        assert!(
+            mse_stratified < 0.7 * mse_independent,
+            "per-pixel MSE: {sampler} {mse_stratified:.3e}, independent {mse_independent:.3e}"
+        );
     }
 }
 
@@ -204,7 +214,15 @@ fn stratified_samplers_are_unbiased_and_beat_independent_samples() {
 fn furnace_anisotropic_quad_matches_the_quadrature_at_every_azimuth() {
     let metal = "type = \"ashikhmin-shirley\"\nrs = 0.9\nnu = 10.0\nnv = 1000.0";
     let dielectric = "type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 10.0\nnv = 1000.0";
-    let views = [(metal, 60.0, 0.0), (metal, 60.0, 90.0), (metal, 60.0, 45.0), (metal, 85.0, 30.0), (metal, 30.0, 70.0), (dielectric, 60.0, 0.0), (dielectric, 80.0, 90.0)];
+    let views = [
+        (metal, 60.0, 0.0),
+        (metal, 60.0, 90.0),
+        (metal, 60.0, 45.0),
+        (metal, 85.0, 30.0),
+        (metal, 30.0, 70.0),
+        (dielectric, 60.0, 0.0),
+        (dielectric, 80.0, 90.0),
+    ];
     for (material, theta, phi) in views {
         let wo = lobe::albedo::direction_from_degrees(theta, phi);
         let text = format!(

@@ -71,7 +71,11 @@ fn bad_scenes_are_refused_with_the_key_and_what_was_expected() {
         ("rd = [0.6, 0.5, 0.4]", "rd = [0.6, 0.5, 1.4]", "materials.b: rd = [0.6, 0.5, 1.4]"),
         ("material = \"a\"", "material = \"nope\"", "shapes[0].material = \"nope\": no such material (defined: a, b)"),
         ("radiance = 8.0", "radiance = -8.0", "lights[0].radiance = [-8, -8, -8]: expected finite radiance >= 0"),
-        ("edge2 = [2.0, 0.0, 0.0]\nradiance", "edge2 = [0.0, 0.0, 4.0]\nradiance", "lights[0]: edge1 = [0, 0, 2] and edge2 = [0, 0, 4] span no area"),
+        (
+            "edge2 = [2.0, 0.0, 0.0]\nradiance",
+            "edge2 = [0.0, 0.0, 4.0]\nradiance",
+            "lights[0]: edge1 = [0, 0, 2] and edge2 = [0, 0, 4] span no area",
+        ),
         ("fov_y = 30.0", "fov_y = 180.0", "camera.fov_y = 180: expected degrees in (0, 180)"),
         ("look_at = [0.0, 0.0, 0.0]", "look_at = [0.0, 1.0, 5.0]", "camera.look_at equals camera.position"),
         ("width = 40", "width = 0", "film is 0×30"),
@@ -86,18 +90,27 @@ fn bad_scenes_are_refused_with_the_key_and_what_was_expected() {
     assert!(e.contains("bad.toml") && e.contains("line 1"), "{e}");
     let e = error_of(&SMALL.replacen("radius = 0.5", "radius = nan", 1));
     assert!(e.contains("shapes[0].radius = NaN: expected a finite number > 0"), "{e}");
-    let e = error_of(&SMALL.replacen("[materials.b]", "[[shapes]]\ntype = \"mesh\"\nfile = \"missing.obj\"\n[materials.b]", 1));
+    let e = error_of(&SMALL.replacen(
+        "[materials.b]",
+        "[[shapes]]\ntype = \"mesh\"\nfile = \"missing.obj\"\n[materials.b]",
+        1,
+    ));
     assert!(e.contains("missing.obj: no such mesh file"), "{e}");
 }
 
 #[test]
 fn overrides_set_any_key() {
-    let o = [lobe::scene::parse_override("render.spp=3").unwrap(), lobe::scene::parse_override("materials.a.nu=77").unwrap()];
+    let o = [
+        lobe::scene::parse_override("render.spp=3").unwrap(),
+        lobe::scene::parse_override("materials.a.nu=77").unwrap(),
+    ];
     let s = Scene::parse(SMALL, Path::new("x.toml"), &o).unwrap();
     assert_eq!(s.settings.spp, 3);
     let lobe::brdf::Material::AshikhminShirley(a) = s.materials[0] else { panic!() };
     assert_eq!(a.nu(), 77.0);
-    let e = Scene::parse(SMALL, Path::new("x.toml"), &[lobe::scene::parse_override("render.spp=many").unwrap()]).err().unwrap();
+    let e = Scene::parse(SMALL, Path::new("x.toml"), &[lobe::scene::parse_override("render.spp=many").unwrap()])
+        .err()
+        .unwrap();
     assert!(format!("{e:#}").contains("spp"), "{e:#}");
 }
 
@@ -135,8 +148,12 @@ fn an_environment_map_matches_the_constant_it_equals() {
     exr::prelude::write_rgb_file(dir.join("half.exr"), w, h, |_, _| (0.5f32, 0.5f32, 0.5f32)).unwrap();
     let base = SMALL.replace("radiance = 0.2", "radiance = 1.0");
     let constant = Scene::parse(&base, &dir.join("a.toml"), &[]).unwrap();
-    let mapped = Scene::parse(&base.replace("radiance = 1.0\n[materials.a]", "radiance = 2.0\nmap = \"half.exr\"\n[materials.a]"), &dir.join("b.toml"), &[])
-        .unwrap_or_else(|e| panic!("{e:#}"));
+    let mapped = Scene::parse(
+        &base.replace("radiance = 1.0\n[materials.a]", "radiance = 2.0\nmap = \"half.exr\"\n[materials.a]"),
+        &dir.join("b.toml"),
+        &[],
+    )
+    .unwrap_or_else(|e| panic!("{e:#}"));
     let mean = |s: &Scene| {
         let f = render_film(s, 2);
         let n = f.mean().len() as f64;
@@ -156,15 +173,27 @@ fn a_constant_environment_takes_light_samples_only_under_the_lobe_strategy() {
     let dir = temp_dir("env-sampling");
     exr::prelude::write_rgb_file(dir.join("half.exr"), 8, 4, |_, _| (0.5f32, 0.5f32, 0.5f32)).unwrap();
     let mapped = SMALL.replace("radiance = 0.2\n[materials.a]", "radiance = 0.2\nmap = \"half.exr\"\n[materials.a]");
-    for (text, sampling, light_sampled) in [(SMALL, "mis", false), (SMALL, "cosine", false), (SMALL, "lobe", true), (&mapped[..], "mis", true)] {
+    for (text, sampling, light_sampled) in
+        [(SMALL, "mis", false), (SMALL, "cosine", false), (SMALL, "lobe", true), (&mapped[..], "mis", true)]
+    {
         let overrides = lobe::scene::parse_overrides([format!("render.sampling=\"{sampling}\"")]).unwrap();
         let s = Scene::parse(text, &dir.join("s.toml"), &overrides).unwrap_or_else(|e| panic!("{e:#}"));
-        assert_eq!(s.lights.pdf_environment(glam::Vec3::X) > 0.0, light_sampled, "{sampling}, map: {}", text.contains("map"));
+        assert_eq!(
+            s.lights.pdf_environment(glam::Vec3::X) > 0.0,
+            light_sampled,
+            "{sampling}, map: {}",
+            text.contains("map")
+        );
     }
 }
 
 #[test]
 fn an_unknown_sampling_strategy_lists_the_known_ones() {
     let e = error_of(&SMALL.replace("spp = 8", "spp = 8\nsampling = \"importance\""));
-    assert!(e.contains("render.sampling = \"importance\": expected one of mis, mis-half, mis-fresnel, mis-albedo, lobe, cosine"), "{e}");
+    assert!(
+        e.contains(
+            "render.sampling = \"importance\": expected one of mis, mis-half, mis-fresnel, mis-albedo, lobe, cosine"
+        ),
+        "{e}"
+    );
 }

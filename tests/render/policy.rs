@@ -12,7 +12,8 @@ fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
 }
 
 /// A 4×4 film looking down −z from z = 5 at the origin.
-const FRONT_VIEW: &str = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 30.0\n[film]\nwidth = 4\nheight = 4\n";
+const FRONT_VIEW: &str =
+    "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 30.0\n[film]\nwidth = 4\nheight = 4\n";
 
 /// A floor quad made of two triangles whose vertex normals lean 80° sideways, lit only from
 /// below by a light facing up at it, seen from above: it must stay black. Then the same
@@ -61,7 +62,14 @@ radiance = 5.0
     let below = write(&dir, "below.toml", &scene_text(-1.0, "[0.0, 0.0, 6.0]"));
     let film = render_film(&Scene::load(&below, &[]).unwrap(), 2);
     assert!(film.mean().iter().all(|p| *p == glam::Vec3::ZERO), "light leaked through the floor");
-    let above = write(&dir, "above.toml", &scene_text(2.0, "[0.0, 0.0, 6.0]").replace("edge1 = [6.0, 0.0, 0.0]\nedge2 = [0.0, 0.0, 6.0]", "edge1 = [0.0, 0.0, 6.0]\nedge2 = [6.0, 0.0, 0.0]"));
+    let above = write(
+        &dir,
+        "above.toml",
+        &scene_text(2.0, "[0.0, 0.0, 6.0]").replace(
+            "edge1 = [6.0, 0.0, 0.0]\nedge2 = [0.0, 0.0, 6.0]",
+            "edge1 = [0.0, 0.0, 6.0]\nedge2 = [6.0, 0.0, 0.0]",
+        ),
+    );
     let options = lobe::render::Options { threads: Some(2), aovs: true, ..Default::default() };
     let film = lobe::render::render(&Scene::load(&above, &[]).unwrap(), options, &|_| ()).unwrap().film;
     let on_floor = film.depth().iter().filter(|d| **d > 0.0).count();
@@ -76,8 +84,13 @@ radiance = 5.0
 fn tangent_rules_lay_u_where_documented() {
     let dir = temp_dir("tangent");
     // A unit square in the z = 0 plane whose u texture coordinate runs along +y.
-    write(&dir, "uv.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
-    let text = FRONT_VIEW.to_owned() + r#"
+    write(
+        &dir,
+        "uv.obj",
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
+    );
+    let text = FRONT_VIEW.to_owned()
+        + r#"
 [materials.brushed]
 type = "ashikhmin-shirley"
 rs = 0.9
@@ -138,10 +151,13 @@ fn vertex_normals_follow_their_vertices_in_every_mesh() {
     use glam::Vec3;
     let dir = temp_dir("normals");
     // The unit square in z = 0, four distinct normals, listed in an order the curve changes.
-    let normals = [Vec3::new(0.3, 0.0, 1.0), Vec3::new(0.0, -0.4, 1.0), Vec3::new(-0.2, 0.5, 1.0), Vec3::new(0.1, 0.1, 1.0)].map(Vec3::normalize);
+    let normals =
+        [Vec3::new(0.3, 0.0, 1.0), Vec3::new(0.0, -0.4, 1.0), Vec3::new(-0.2, 0.5, 1.0), Vec3::new(0.1, 0.1, 1.0)]
+            .map(Vec3::normalize);
     let vn: String = normals.iter().map(|n| format!("vn {} {} {}\n", n.x, n.y, n.z)).collect();
     write(&dir, "n.obj", &format!("v 1 1 0\nv 0 0 0\nv 0 1 0\nv 1 0 0\n{vn}f 2//2 4//4 1//1\nf 2//2 1//1 3//3\n"));
-    let text = FRONT_VIEW.to_owned() + r#"
+    let text = FRONT_VIEW.to_owned()
+        + r#"
 [materials.white]
 type = "lambert"
 rd = 0.5

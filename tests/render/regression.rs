@@ -43,7 +43,12 @@ fn against(name: &str, mutate: impl Fn(&mut Scene), scale: f32) -> Comparison {
     mutate(&mut scene);
     let variance = reference.variance.clone().expect("references carry their variance");
     let test = image_of(&scene, scale);
-    let noise = Noise { reference_variance: &variance, reference_spp: reference.spp, test_variance: test.variance.as_deref(), test_spp: SPP };
+    let noise = Noise {
+        reference_variance: &variance,
+        reference_spp: reference.spp,
+        test_variance: test.variance.as_deref(),
+        test_spp: SPP,
+    };
     compare(&test, &reference, Some(noise)).unwrap()
 }
 
@@ -58,7 +63,9 @@ fn map_materials(scene: &mut Scene, f: impl Fn(AshikhminShirley) -> AshikhminShi
 fn passes(c: &Comparison) -> bool {
     let z = c.z.as_ref().unwrap();
     let bias_threshold = lobe::compare::sidak_z(0.01, 3 * REFERENCES.len());
-    c.nonfinite_a == 0 && z.fraction_passed() >= lobe::compare::PIXEL_PASS_FRACTION && z.bias_z.abs().max_element() <= bias_threshold
+    c.nonfinite_a == 0
+        && z.fraction_passed() >= lobe::compare::PIXEL_PASS_FRACTION
+        && z.bias_z.abs().max_element() <= bias_threshold
 }
 
 #[test]

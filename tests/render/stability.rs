@@ -124,7 +124,12 @@ fn the_mixture_is_never_far_behind_and_never_worst() {
             1.0 / (errors(&film.mean(), &reference).0 * film.rays as f64)
         };
         let (mis, lobe, cosine) = (eff("mis"), eff("lobe"), eff("cosine"));
-        eprintln!("{}: mis / best single = {:.2}, mis / worst = {:.1} (mis {mis:.4e} lobe {lobe:.4e} cosine {cosine:.4e})", r.name, mis / lobe.max(cosine), mis / lobe.min(cosine));
+        eprintln!(
+            "{}: mis / best single = {:.2}, mis / worst = {:.1} (mis {mis:.4e} lobe {lobe:.4e} cosine {cosine:.4e})",
+            r.name,
+            mis / lobe.max(cosine),
+            mis / lobe.min(cosine)
+        );
         assert!(mis >= 0.8 * lobe.max(cosine), "{}: mis {mis:.3e}, lobe {lobe:.3e}, cosine {cosine:.3e}", r.name);
         if lobe.max(cosine) > TIE * lobe.min(cosine) {
             assert!(mis > lobe.min(cosine), "{}: mis {mis:.3e} is the worst", r.name);
@@ -202,13 +207,22 @@ fn extreme_inputs_stay_finite_bounded_and_unbiased() {
 /// standard errors of its E = 1e10 counterpart's (measured when written: |z| < 0.01).
 #[test]
 fn lobes_narrower_than_f32_directions_stay_mirrors() {
-    let sharp = |nu: &str, nv: &str| SHARP_METAL.replace("nu = 1e4", &format!("nu = {nu}")).replace("nv = 2e4", &format!("nv = {nv}"));
-    for ((nu, nv), (nu_limit, nv_limit)) in [(("1e20", "1e20"), ("1e10", "1e10")), (("1e30", "1e30"), ("1e10", "1e10")), (("1e25", "10"), ("1e10", "10"))] {
+    let sharp = |nu: &str, nv: &str| {
+        SHARP_METAL.replace("nu = 1e4", &format!("nu = {nu}")).replace("nv = 2e4", &format!("nv = {nv}"))
+    };
+    for ((nu, nv), (nu_limit, nv_limit)) in
+        [(("1e20", "1e20"), ("1e10", "1e10")), (("1e30", "1e30"), ("1e10", "1e10")), (("1e25", "10"), ("1e10", "10"))]
+    {
         let limit = render_film(&with(&sharp(nu_limit, nv_limit), "mis", 256, 5), 2);
         let film = render_film(&with(&sharp(nu, nv), "mis", 256, 6), 2);
         assert_eq!((limit.nonfinite, film.nonfinite), (0, 0), "nu = {nu}, nv = {nv}");
         let allowed = 5.0 * (red_mean_se(&limit).powi(2) + red_mean_se(&film).powi(2)).sqrt();
-        assert!((red_mean(&film) - red_mean(&limit)).abs() <= allowed, "nu = {nu}, nv = {nv}: mean {} against {} (allowed {allowed})", red_mean(&film), red_mean(&limit));
+        assert!(
+            (red_mean(&film) - red_mean(&limit)).abs() <= allowed,
+            "nu = {nu}, nv = {nv}: mean {} against {} (allowed {allowed})",
+            red_mean(&film),
+            red_mean(&limit)
+        );
     }
 }
 
@@ -218,7 +232,9 @@ fn lobes_narrower_than_f32_directions_stay_mirrors() {
 fn placed(name: &str, offset: [f64; 3], scale: f64) -> lobe::film::Film {
     let dir = super::temp_dir(name);
     std::fs::write(dir.join("tri.obj"), "v -0.5 0 0\nv 0.5 0 0\nv 0 0.8 0\nf 1 2 3\n").unwrap();
-    let p = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x * scale + offset[0], y * scale + offset[1], z * scale + offset[2]);
+    let p = |x: f64, y: f64, z: f64| {
+        format!("[{:?}, {:?}, {:?}]", x * scale + offset[0], y * scale + offset[1], z * scale + offset[2])
+    };
     let v = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x * scale, y * scale, z * scale);
     let text = format!(
         r#"
