@@ -1,7 +1,7 @@
 //! Primitives and their ray intersections: watertight triangles and the analytic sphere,
 //! open cylinder and parallelogram ("quad"). A scene models a sphere as a sphere.
 
-use glam::{Vec2, Vec3, Vec3A, Vec4};
+use glam::{Vec2, Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -163,7 +163,7 @@ pub fn quad_hit(q: [Vec3; 3], st: Vec2) -> Hit {
 }
 
 /// A quad's unit normal and its hits' offset, the same at every point of it.
-fn quad_normal_and_offset([corner, edge1, edge2]: [Vec3; 3]) -> (Vec3, f32) {
+pub(crate) fn quad_normal_and_offset([corner, edge1, edge2]: [Vec3; 3]) -> (Vec3, f32) {
     let magnitude = corner.abs().max_element() + edge1.abs().max_element() + edge2.abs().max_element();
     (edge1.cross(edge2).normalize(), OFFSET_SCALE * magnitude)
 }
@@ -193,10 +193,10 @@ impl Ray {
 #[derive(Clone, Copy, Debug)]
 pub struct Shear {
     /// (sx, sy, sz) of the paper, in the permuted axes.
-    s: Vec3A,
+    pub(crate) s: Vec3A,
     /// The permutation (kx, ky, kz): `intersect_triangle` dispatches on it to a copy with
     /// constant indices, `Triangle4` indexes its lanes with it at run time.
-    axes: [u8; 3],
+    pub(crate) axes: [u8; 3],
 }
 
 impl Shear {
@@ -264,177 +264,6 @@ fn woop<const KX: usize, const KY: usize, const KZ: usize>(
     (t > 0.0 && t.is_finite()).then(|| (t, Vec2::new(e1 / det, e2 / det)))
 }
 
-/// Up to four triangles in SIMD lanes, as the indices of their vertices in the mesh's shared
-/// positions ([vertex][lane]), tested against one ray at once by the same watertight test,
-/// step for step, as `intersect_triangle`: the lanes give bit-identical t. Unused lanes
-/// repeat the last triangle. Indices rather than vertex copies: 48 bytes a packet instead of
-/// 144, and the shading data's look-up for free; gathering the vertices costs ~5–10 % of the
-/// ray rate on the bench scenes (docs/performance.md).
-#[derive(Clone, Copy, Debug)]
-#[repr(C)]
-pub struct Triangle4 {
-    index: [[u32; 4]; 3],
-}
-
-impl Triangle4 {
-    /// Packs 1 to 4 triangles, given by vertex indices.
-    pub fn new(triangles: &[[u32; 3]]) -> Self {
-        let lane = |i: usize| triangles[i.min(triangles.len() - 1)];
-        Self { index: std::array::from_fn(|k| std::array::from_fn(|i| lane(i)[k])) }
-    }
-
-    /// Lane `lane`'s vertex indices.
-    pub fn vertex_index(&self, lane: usize) -> [u32; 3] {
-        self.index.map(|k| k[lane])
-    }
-
-    pub fn triangle(&self, positions: &[Vec3], lane: usize) -> [Vec3; 3] {
-        self.vertex_index(lane).map(|i| positions[i as usize])
-    }
-
-    /// Vertex `k` of the four lanes, axis by axis. (Written lane by lane: gathering with
-    /// `array::map` compiled to code that cost the bunny 20 % of its ray rate.)
-    #[inline(always)]
-    fn gather(&self, positions: &[Vec3], k: usize) -> [Vec4; 3] {
-        let p: [Vec3; 4] = std::array::from_fn(|lane| positions[self.index[k][lane] as usize]);
-        [
-            Vec4::new(p[0].x, p[1].x, p[2].x, p[3].x),
-            Vec4::new(p[0].y, p[1].y, p[2].y, p[3].y),
-            Vec4::new(p[0].z, p[1].z, p[2].z, p[3].z),
-        ]
-    }
-
-    /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
-    /// first of equals, so a repeated triangle never shadows its original.
-    #[inline]
-    pub fn intersect(&self, positions: &[Vec3], ray: &Ray, shear: &Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
-        let [kx, ky, kz] = shear.axes.map(usize::from);
-        let (o, s) = (ray.o.to_array(), shear.s);
-        let rel = |p: &[Vec4; 3]| {
-            let qz = p[kz] - Vec4::splat(o[kz]);
-            (
-                p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz,
-                p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz,
-                Vec4::splat(s.z) * qz,
-            )
-        };
-        let (a, b, c) =
-            (rel(&self.gather(positions, 0)), rel(&self.gather(positions, 1)), rel(&self.gather(positions, 2)));
-        let e0 = b.0 * c.1 - b.1 * c.0;
-        let e1 = c.0 * a.1 - c.1 * a.0;
-        let e2 = a.0 * b.1 - a.1 * b.0;
-        let zero = Vec4::ZERO;
-        if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).any() {
-            // An edge through the ray exactly: the scalar test redoes it in f64.
-            return (0..4)
-                .filter_map(|i| intersect_triangle(self.triangle(positions, i), ray, shear).map(|(t, b)| (i, t, b)))
-                .filter(|&(_, t, _)| t < tmax)
-                .min_by(|x, y| x.1.total_cmp(&y.1));
-        }
-        let negative = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
-        let positive = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
-        let det = e0 + e1 + e2;
-        let t = (e0 * a.2 + e1 * b.2 + e2 * c.2) / det;
-        // t > 0 and t < tmax also reject det = 0 (t = ±inf or NaN) and non-finite t.
-        let hit = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(tmax.min(f32::MAX)));
-        let i = nearest_lane(hit.bitmask(), t)?;
-        Some((i, t[i], Vec2::new(e1[i] / det[i], e2[i] / det[i])))
-    }
-}
-
-/// Up to four parallelograms in SIMD lanes, tested as `intersect_quad` tests one, operation
-/// for operation (so bit-identical), with the normal and its scaled inverse stored rather than
-/// recomputed per ray. Unused lanes repeat the last quad.
-#[derive(Clone, Copy, Debug)]
-#[repr(C)]
-pub struct Quad4 {
-    corner: [Vec4; 3],
-    e1: [Vec4; 3],
-    e2: [Vec4; 3],
-    /// e1 × e2, and the axes `quad_axes` makes of it: a point's (s, t) is its offset from the
-    /// corner dotted with them.
-    n: [Vec4; 3],
-    s_axis: [Vec4; 3],
-    t_axis: [Vec4; 3],
-    /// A hit's unit normal and offset (`quad_hit`'s), which every point of a quad shares.
-    ng: [Vec4; 3],
-    offset: Vec4,
-}
-
-type V4 = [Vec4; 3];
-
-#[inline(always)]
-fn dot4(a: &V4, b: &V4) -> Vec4 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-impl Quad4 {
-    /// Packs 1 to 4 quads, given as (corner, edge1, edge2).
-    pub fn new(quads: &[[Vec3; 3]]) -> Self {
-        let lane = |i: usize| quads[i.min(quads.len() - 1)];
-        let pack = |f: &dyn Fn([Vec3; 3]) -> Vec3| -> V4 {
-            std::array::from_fn(|axis| Vec4::from_array(std::array::from_fn(|i| f(lane(i))[axis])))
-        };
-        Self {
-            corner: pack(&|q| q[0]),
-            e1: pack(&|q| q[1]),
-            e2: pack(&|q| q[2]),
-            n: pack(&|q| q[1].cross(q[2])),
-            s_axis: pack(&|q| quad_axes(q[1], q[2], q[1].cross(q[2]))[0]),
-            t_axis: pack(&|q| quad_axes(q[1], q[2], q[1].cross(q[2]))[1]),
-            ng: pack(&|q| quad_normal_and_offset(q).0),
-            offset: Vec4::from_array(std::array::from_fn(|i| quad_normal_and_offset(lane(i)).1)),
-        }
-    }
-
-    /// Lane `lane`'s hit at (s, t), as `quad_hit` makes it, its normal and offset stored.
-    #[inline]
-    pub fn hit(&self, lane: usize, st: Vec2) -> Hit {
-        let ng = Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane]);
-        Hit { p: quad_point(self.quad(lane), st), ng, uv: st, offset: self.offset[lane] }
-    }
-
-    /// Lane `lane` as (corner, edge1, edge2).
-    pub fn quad(&self, lane: usize) -> [Vec3; 3] {
-        [&self.corner, &self.e1, &self.e2].map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]))
-    }
-
-    /// The nearest quad hit in (0, tmax): its lane, t and (s, t); the first of equals.
-    #[inline]
-    pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
-        let o: V4 = ray.o.to_array().map(Vec4::splat);
-        let d: V4 = ray.d.to_array().map(Vec4::splat);
-        let denom = dot4(&self.n, &d);
-        let to_corner: V4 = std::array::from_fn(|i| self.corner[i] - o[i]);
-        let t = dot4(&self.n, &to_corner) / denom;
-        // denom = 0 gives t = ±∞ or NaN, rejected here as `intersect_quad` rejects it first.
-        let ahead = t.cmpgt(Vec4::ZERO) & t.cmplt(Vec4::splat(tmax));
-        let mask = ahead.bitmask();
-        if mask == 0 {
-            return None;
-        }
-        let q: V4 = std::array::from_fn(|i| o[i] + t * d[i] - self.corner[i]);
-        let (s, u) = (dot4(&q, &self.s_axis), dot4(&q, &self.t_axis));
-        let inside = |x: Vec4| x.cmpge(Vec4::ZERO) & x.cmple(Vec4::ONE);
-        let i = nearest_lane(mask & (inside(s) & inside(u)).bitmask(), t)?;
-        Some((i, t[i], Vec2::new(s[i], u[i])))
-    }
-}
-
-/// The lane in `mask` with the smallest t; the first of equals.
-#[inline(always)]
-fn nearest_lane(mut mask: u32, t: Vec4) -> Option<usize> {
-    let mut best: Option<usize> = None;
-    while mask != 0 {
-        let i = mask.trailing_zeros() as usize;
-        mask &= mask - 1;
-        if best.is_none_or(|b| t[i] < t[b]) {
-            best = Some(i);
-        }
-    }
-    best
-}
-
 /// The roots t_near <= t_far of |q + t·d|² = r², or None. The discriminant is written as
 /// r² - |q - (q·d/d·d) d|² (Hearn & Baker, as in Ray Tracing Gems ch. 7), which keeps its
 /// precision for small, distant spheres and tubes where b² - ac cancels, and the roots are
@@ -496,7 +325,7 @@ fn reciprocal_normal(n: Vec3) -> Vec3 {
 /// and s = w·(q × e2) = q·(e2 × w), t = w·(e1 × q) = q·(w × e1) for w = n / |n|², so that a
 /// packet stores e2 × w and w × e1 and a ray's test takes two dot products for (s, t) where
 /// it took two cross products as well.
-fn quad_axes(e1: Vec3, e2: Vec3, n: Vec3) -> [Vec3; 2] {
+pub(crate) fn quad_axes(e1: Vec3, e2: Vec3, n: Vec3) -> [Vec3; 2] {
     let w = reciprocal_normal(n);
     [e2.cross(w), w.cross(e1)]
 }
@@ -562,28 +391,6 @@ mod tests {
         let h = quad.hit(o, d, 5.0);
         assert_eq!(h.ng, Vec3::Z);
         assert!((h.uv - Vec2::splat(0.5)).length() < 1e-6);
-    }
-
-    /// Quads whose edges pass ~1e10, where |e1 × e2|² overflows f32: hit inside, missed
-    /// outside, by the scalar test and the packet alike (both read 0 for the reciprocal
-    /// normal before it was scaled, and took every point of the plane for inside). From
-    /// ~1e13 the plane distance n·(corner − o) overflows too; scene files stop at
-    /// `MAX_EXTENT` long before either.
-    #[test]
-    fn huge_quads_are_hit_only_inside() {
-        for size in [1e10f32, 1e11] {
-            let q = [Vec3::new(-size, -size, 0.0), Vec3::X * 2.0 * size, Vec3::Y * 2.0 * size];
-            let quad = Primitive::Quad { corner: q[0], edge1: q[1], edge2: q[2] };
-            let packet = Quad4::new(&[q]);
-            let d = -Vec3::Z;
-            let (inside, outside) =
-                (Ray::new(Vec3::new(0.5 * size, 0.0, size), d), Ray::new(Vec3::new(1.5 * size, 0.0, size), d));
-            assert_eq!(quad.intersect(&inside, 0.0, f32::MAX), size, "{size}");
-            assert_eq!(quad.intersect(&outside, 0.0, f32::MAX), f32::INFINITY, "{size}");
-            let (_, t, uv) = packet.intersect(&inside, f32::MAX).unwrap_or_else(|| panic!("{size}: the packet misses"));
-            assert!(t == size && (uv - Vec2::new(0.75, 0.5)).abs().max_element() < 1e-6, "{size}: {t} {uv}");
-            assert_eq!(packet.intersect(&outside, f32::MAX), None, "{size}");
-        }
     }
 
     #[test]

@@ -1,0 +1,195 @@
+//! The 4-wide BVH: nodes of four child boxes tested in one SIMD step, and its traversal,
+//! nearest child first. What a leaf holds is the owner's business (`super::packet`,
+//! `Accel`'s spheres and cylinders); `collapse` builds it.
+
+use glam::{Vec3, Vec3A, Vec4};
+use obvhs::aabb::Aabb;
+use std::mem::MaybeUninit;
+
+/// Packets or shapes a leaf may reference: all its size field (bits 28–30, the size less
+/// one) can hold.
+pub(super) const LEAF_MAX: usize = 8;
+/// A child reference with this bit set is a leaf; bits 28–30 hold how many packets (triangles,
+/// quads) or shapes (spheres, cylinders) it has, less one, and the low 28 the first.
+pub(super) const LEAF: u32 = 1 << 31;
+pub(super) const EMPTY: u32 = u32::MAX;
+/// Traversal keeps this many deferred children on its stack without allocating; a BVH deep
+/// enough to need more (possible only for pathological inputs) traverses with a heap stack.
+pub(super) const STACK: usize = 96;
+
+/// Four child boxes, structure of arrays: `bounds[0..3]` the lower x, y, z and `bounds[3..6]`
+/// the upper, one child per lane; empty slots have lower +∞ and upper −∞ and are never hit.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+pub(super) struct Node {
+    pub(super) bounds: [Vec4; 6],
+    pub(super) child: [u32; 4],
+}
+
+/// A 4-wide BVH; what its leaves hold is the owner's business.
+#[derive(Debug)]
+pub(super) struct Bvh4 {
+    pub(super) nodes: Vec<Node>,
+    pub(super) root: u32,
+    /// Stack entries traversal may need: 3 per level below the root.
+    pub(super) stack_needed: usize,
+}
+
+/// A ray prepared for box tests: reciprocal direction (finite, so 0·∞ never makes a NaN) and,
+/// per axis, which of the node's bound arrays is met first.
+pub(super) struct BoxRay {
+    o: [Vec4; 3],
+    inv: [Vec4; 3],
+    near: [usize; 3],
+    far: [usize; 3],
+}
+
+impl BoxRay {
+    pub(super) fn new(o: Vec3, d: Vec3) -> Self {
+        // One vector division for the three, each lane as the scalar one would round it.
+        let d = Vec3A::from(d);
+        let r = Vec3A::ONE / d;
+        let inv = Vec3A::select(r.is_finite_mask(), r, Vec3A::splat(f32::MAX).copysign(d));
+        // The sign bits pick lower or upper bounds per axis, without a branch or a modulo.
+        let negative = inv.cmplt(Vec3A::ZERO).bitmask() as usize;
+        let (ux, uy, uz) = (3 * (negative & 1), 3 * (negative >> 1 & 1), 3 * (negative >> 2 & 1));
+        let (near, far) = ([ux, 1 + uy, 2 + uz], [3 - ux, 4 - uy, 5 - uz]);
+        BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.to_array().map(Vec4::splat), near, far }
+    }
+}
+
+/// Slack on the far distance so that rounding in the slab test never culls a box the ray
+/// touches (pbrt-v4's 1 + 2γ₃).
+const FAR_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+impl Node {
+    /// The slots that hold a child.
+    pub(super) fn slots(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..4).filter(|&slot| self.child[slot] != EMPTY)
+    }
+
+    /// Slot `slot`'s box.
+    pub(super) fn child_box(&self, slot: usize) -> Aabb {
+        let corner =
+            |from: usize| Vec3A::new(self.bounds[from][slot], self.bounds[from + 1][slot], self.bounds[from + 2][slot]);
+        Aabb::new(corner(0), corner(3))
+    }
+
+    /// Which children the ray's (0, tmax) overlaps (a 4-bit mask) and where it enters each.
+    #[inline(always)]
+    fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, Vec4) {
+        let slab = |axis: usize| {
+            let near = (self.bounds[r.near[axis]] - r.o[axis]) * r.inv[axis];
+            let far = (self.bounds[r.far[axis]] - r.o[axis]) * r.inv[axis];
+            (near, far)
+        };
+        let (x, y, z) = (slab(0), slab(1), slab(2));
+        let t_enter = x.0.max(y.0).max(z.0).max(Vec4::ZERO);
+        let t_exit = x.1.min(y.1).min(z.1).min(Vec4::splat(tmax)) * FAR_SLACK;
+        (t_enter.cmple(t_exit).bitmask(), t_enter)
+    }
+}
+
+impl Bvh4 {
+    pub(super) fn empty() -> Self {
+        Bvh4 { nodes: Vec::new(), root: EMPTY, stack_needed: 0 }
+    }
+
+    /// Walks the nodes `r` enters within its (0, tmax), nearest child first, handing each
+    /// leaf to `leaf`, which may shorten `tmax` (a closer hit) and returns true to stop.
+    #[inline(always)]
+    pub(super) fn traverse(&self, r: &BoxRay, tmax: &mut f32, mut leaf: impl FnMut(u32, &mut f32) -> bool) {
+        if self.root == EMPTY {
+            return;
+        }
+        // Entries are written before they are read (`top` counts them), so the stack need not
+        // be cleared: zeroing it cost ~1 % of a render.
+        let mut fixed = [MaybeUninit::<(u32, f32)>::uninit(); STACK];
+        let mut heap;
+        let stack: &mut [MaybeUninit<(u32, f32)>] = if self.stack_needed <= STACK {
+            &mut fixed
+        } else {
+            heap = heap_stack(self.stack_needed);
+            &mut heap
+        };
+        let mut top = 0;
+        let mut current = self.root;
+        loop {
+            if current & LEAF != 0 {
+                if leaf(current, tmax) {
+                    return;
+                }
+            } else {
+                let node = &self.nodes[current as usize];
+                let (mut mask, t_enter) = node.intersect(r, *tmax);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        current = node.child[first];
+                        continue;
+                    }
+                    // Two or more: push them farthest first, keep the nearest.
+                    let mut hits = [(0u32, 0f32); 4];
+                    hits[0] = (node.child[first], t_enter[first]);
+                    let mut n = 1;
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let mut at = n;
+                        while at > 0 && hits[at - 1].1 < t_enter[i] {
+                            hits[at] = hits[at - 1];
+                            at -= 1;
+                        }
+                        hits[at] = (node.child[i], t_enter[i]);
+                        n += 1;
+                    }
+                    for &entry in &hits[..n - 1] {
+                        stack[top] = MaybeUninit::new(entry);
+                        top += 1;
+                    }
+                    current = hits[n - 1].0;
+                    continue;
+                }
+            }
+            // Pop the nearest deferred child the ray can still reach.
+            loop {
+                if top == 0 {
+                    return;
+                }
+                top -= 1;
+                // SAFETY: entries below `top` were written by the pushes above.
+                let (child, t) = unsafe { stack[top].assume_init() };
+                if t <= *tmax {
+                    current = child;
+                    break;
+                }
+            }
+        }
+    }
+
+    pub(super) fn memory_bytes(&self) -> usize {
+        std::mem::size_of_val(self.nodes.as_slice())
+    }
+}
+
+/// A traversal stack of `n` entries for a tree deeper than the fixed one holds; out of line, so
+/// that the common path does not carry a vector's set-up and drop (0.5 % of a bunny render's
+/// instructions).
+#[cold]
+#[inline(never)]
+fn heap_stack(n: usize) -> Vec<MaybeUninit<(u32, f32)>> {
+    vec![MaybeUninit::uninit(); n]
+}
+
+/// A leaf reference's first packet or shape and its size.
+#[inline(always)]
+pub(super) fn leaf_range(code: u32) -> (usize, usize) {
+    ((code & 0x0fff_ffff) as usize, ((code >> 28) & (LEAF_MAX as u32 - 1)) as usize + 1)
+}
+
+pub(super) fn leaf_code(first: usize, size: usize) -> u32 {
+    // Below 2^28 - 1, so that no leaf of 8 reads as `EMPTY`.
+    debug_assert!(first < (1 << 28) - 1 && (1..=LEAF_MAX).contains(&size));
+    LEAF | ((size as u32 - 1) << 28) | first as u32
+}

@@ -1,0 +1,537 @@
+//! The acceleration structure: three 4-wide BVHs, over the triangles and over the quads
+//! (leaves of up to eight triangles or four quads, packed four to a packet of SIMD lanes that
+//! is tested at once) and over the spheres and cylinders (leaves of up to four, tested one by
+//! one; a few quads or triangles whose boxes overlap, as a room's walls do, share one leaf
+//! when the surface area heuristic finds that cheaper). obvhs builds each as a binary BVH
+//! (PLOC plus reinsertion); it is collapsed here into 4-wide nodes whose child boxes are
+//! tested in one SIMD step, with the children visited nearest first. obvhs's own CWBVH was
+//! the first choice and reached 0.26–0.40× Embree's incoherent ray rate (docs/performance.md):
+//! its 8-bit child boxes cost more to decode on a CPU than full-precision ones cost to load.
+//!
+//! Primitives are numbered in traversal order: triangles first, leaf by leaf and lane by
+//! lane, then quads, then spheres and cylinders; the rest of the scene indexes its
+//! per-primitive data by that number. Triangle packets hold vertex indices into the shared
+//! positions the scene hands over (`Vertices`), and a hit reports them, so shading finds
+//! per-vertex data without a per-triangle table of its own.
+
+mod bvh4;
+mod collapse;
+mod packet;
+mod quad4;
+mod triangle4;
+
+use crate::geometry::{self, Hit, Primitive};
+use bvh4::{BoxRay, Bvh4, leaf_code, leaf_range};
+use glam::{Vec2, Vec3};
+use obvhs::BvhBuildParams;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::ploc::PlocBuilder;
+use packet::Packed;
+use quad4::Quad4;
+use std::time::Instant;
+use triangle4::Triangle4;
+
+/// Spheres and cylinders per leaf, tested one by one.
+const SHAPE_LEAF_SIZE: usize = 4;
+
+/// Whether a ray's origin and direction are finite. The box test's min and max pass a NaN as
+/// their other operand, so a NaN ray would enter a node's empty slots (whose codes are not
+/// leaves) instead of missing.
+#[inline(always)]
+fn finite(o: Vec3, d: Vec3) -> bool {
+    o.is_finite() && d.is_finite()
+}
+
+/// The vertices of the triangles handed to `Accel::build`: the k-th triangle among the
+/// primitives has the positions `positions[index[k][0..3]]`, shared with its neighbours.
+#[derive(Clone, Debug, Default)]
+pub struct Vertices {
+    pub positions: Vec<Vec3>,
+    pub index: Vec<[u32; 3]>,
+}
+
+impl Vertices {
+    /// Each triangle among `primitives` with three vertices of its own.
+    pub fn unshared(primitives: &[Primitive]) -> Self {
+        let positions: Vec<Vec3> = primitives
+            .iter()
+            .filter_map(|p| if let Primitive::Triangle(v) = p { Some(*v) } else { None })
+            .flatten()
+            .collect();
+        let index = (0..positions.len() as u32 / 3).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+        Vertices { positions, index }
+    }
+}
+
+pub struct Accel {
+    triangles: Packed<Triangle4>,
+    quads: Packed<Quad4>,
+    /// Spheres and cylinders, one by one.
+    shapes: Bvh4,
+    analytic: Vec<Primitive>,
+    analytic_group: Vec<u32>,
+    /// Where the numbers of quads and of `analytic` start.
+    quads_from: u32,
+    analytic_from: u32,
+    pub build_seconds: f64,
+}
+
+/// The closest hit: the primitive's number, the ray parameter, where the primitive is
+/// stored and, for packed primitives, the surface coordinates the test found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Intersection {
+    pub primitive: u32,
+    pub t: f32,
+    slot: Slot,
+    uv: Vec2,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Slot {
+    Triangle { packet: u32, lane: u8 },
+    Quad { packet: u32, lane: u8 },
+    Analytic(u32),
+}
+
+fn build_bvh2(primitives: &[Primitive]) -> Bvh2 {
+    let params = BvhBuildParams::medium_build();
+    let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
+        params.ploc_search_distance,
+        primitives,
+        (0..primitives.len() as u32).collect(),
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    bvh2
+}
+
+impl Accel {
+    /// Builds over `primitives`, each in group `groups[i]` (the scene's shape: what
+    /// `group` answers for a hit, kept per packet for triangles), the triangles
+    /// among them stored as `vertices` index them; returns the structure and, for each
+    /// primitive number, its index in the input.
+    pub fn build(primitives: &[Primitive], groups: &[u32], vertices: Vertices) -> (Self, Vec<u32>) {
+        let start = Instant::now();
+        let mut order = Vec::with_capacity(primitives.len());
+        let of_kind = |is: fn(&Primitive) -> bool| -> Vec<u32> {
+            (0..primitives.len() as u32).filter(|&i| is(&primitives[i as usize])).collect()
+        };
+        let index = of_kind(|p| matches!(p, Primitive::Triangle(_)));
+        assert_eq!(index.len(), vertices.index.len(), "one vertex triple per triangle");
+        let n = vertices.positions.len();
+        assert!(vertices.index.iter().flatten().all(|&i| (i as usize) < n), "vertex indices within the positions");
+        let triangles = Packed::build(primitives, groups, &index, &vertices.index, vertices.positions, &mut order);
+        let quads_from = order.len() as u32;
+        let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) = (primitives.iter().enumerate())
+            .filter_map(|(i, p)| {
+                if let Primitive::Quad { corner, edge1, edge2 } = *p {
+                    Some((i as u32, [corner, edge1, edge2]))
+                } else {
+                    None
+                }
+            })
+            .unzip();
+        let quads = Packed::build(primitives, groups, &index, &data, Vec::new(), &mut order);
+        let analytic_from = order.len() as u32;
+        let index = of_kind(|p| matches!(p, Primitive::Sphere { .. } | Primitive::Cylinder { .. }));
+        let others: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
+        let mut analytic = Vec::with_capacity(others.len());
+        let shapes = Bvh4::collapse(&build_bvh2(&others), SHAPE_LEAF_SIZE, 1.0, |leaf| {
+            let first = analytic.len();
+            analytic.extend(leaf.iter().map(|&i| others[i as usize]));
+            order.extend(leaf.iter().map(|&i| index[i as usize]));
+            leaf_code(first, leaf.len())
+        });
+        let analytic_group = order[analytic_from as usize..].iter().map(|&i| groups[i as usize]).collect();
+        let build_seconds = start.elapsed().as_secs_f64();
+        (Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds }, order)
+    }
+
+    /// The nearest intersection along o + t·d with t in (0, tmax); none for a ray with a
+    /// non-finite component.
+    // Inlined into the path loop: called, it returned the intersection through memory in
+    // 4-byte stores that the loop read back 8 and 16 bytes at a time, a stalled load
+    // (integrator.rs says more; docs/performance.md has the measurement).
+    #[inline(always)]
+    pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
+        if !finite(o, d) {
+            return None;
+        }
+        let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
+        let mut t = tmax;
+        let (mut slot, mut uv) = (None, Vec2::ZERO);
+        if let Some((packet, lane, st)) = self.quads.intersect(&r, &ray, &mut t) {
+            (slot, uv) = (Some(Slot::Quad { packet, lane }), st);
+        }
+        self.shapes.traverse(&r, &mut t, |code, t| {
+            let (first, size) = leaf_range(code);
+            for (k, p) in self.analytic[first..first + size].iter().enumerate() {
+                let tp = p.intersect(&ray, 0.0, *t);
+                if tp < *t {
+                    *t = tp;
+                    slot = Some(Slot::Analytic((first + k) as u32));
+                }
+            }
+            false
+        });
+        if let Some((packet, lane, b)) = self.triangles.intersect(&r, &ray, &mut t) {
+            (slot, uv) = (Some(Slot::Triangle { packet, lane }), b);
+        }
+        let slot = slot?;
+        let primitive = match slot {
+            Slot::Triangle { packet, lane } => self.triangles.info[packet as usize].first + lane as u32,
+            Slot::Quad { packet, lane } => self.quads.info[packet as usize].first + lane as u32,
+            Slot::Analytic(i) => self.analytic_from + i,
+        };
+        Some(Intersection { primitive, t, slot, uv })
+    }
+
+    /// Whether anything lies along o + t·d for t in (0, tmax); stops at the first hit. Not for
+    /// a ray with a non-finite component.
+    // Inlined into the path loop, as `intersect` is (integrator.rs says why); left to LLVM, it
+    // went out of line when the accelerator became a folder of modules.
+    #[inline(always)]
+    pub fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
+        if !finite(o, d) {
+            return false;
+        }
+        let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
+        if self.quads.occluded(&r, &ray, tmax) {
+            return true;
+        }
+        let mut hit = false;
+        self.shapes.traverse(&r, &mut { tmax }, |code, t| {
+            let (first, size) = leaf_range(code);
+            hit = self.analytic[first..first + size].iter().any(|p| p.intersect(&ray, 0.0, *t) < *t);
+            hit
+        });
+        hit || self.triangles.occluded(&r, &ray, tmax)
+    }
+
+    /// Where the ray o + t·d of `isect` landed: for packed primitives from the surface
+    /// coordinates their test found, as `Primitive::hit` would recompute them.
+    // Inlined into the path loop (integrator.rs says why).
+    #[inline(always)]
+    pub fn hit(&self, isect: &Intersection, o: Vec3, d: Vec3) -> Hit {
+        match isect.slot {
+            Slot::Triangle { packet, lane } => geometry::triangle_hit(
+                self.triangles.packets[packet as usize].triangle(&self.triangles.positions, lane as usize),
+                isect.uv,
+            ),
+            Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(lane as usize, isect.uv),
+            Slot::Analytic(i) => self.analytic[i as usize].hit(o, d, isect.t),
+        }
+    }
+
+    /// The vertex indices (into `Vertices::positions` as built) of the triangle an
+    /// intersection found; none for other shapes.
+    pub fn vertex_index(&self, isect: &Intersection) -> Option<[u32; 3]> {
+        match isect.slot {
+            Slot::Triangle { packet, lane } => {
+                Some(self.triangles.packets[packet as usize].vertex_index(lane as usize))
+            }
+            _ => None,
+        }
+    }
+
+    /// The group of the primitive an intersection found.
+    pub fn group(&self, isect: &Intersection) -> u32 {
+        match isect.slot {
+            Slot::Triangle { packet, lane } => self.triangles.group(packet, lane),
+            Slot::Quad { packet, lane } => self.quads.group(packet, lane),
+            Slot::Analytic(i) => self.analytic_group[i as usize],
+        }
+    }
+
+    /// Primitive number `id`.
+    pub fn primitive(&self, id: u32) -> Primitive {
+        if id >= self.analytic_from {
+            self.analytic[(id - self.analytic_from) as usize]
+        } else if id >= self.quads_from {
+            self.quads.primitive(id)
+        } else {
+            self.triangles.primitive(id)
+        }
+    }
+
+    /// The triangles' vertices: the shared positions and each triangle's indices, by number.
+    pub fn vertices(&self) -> Vertices {
+        let index = self.triangles.lanes(self.quads_from).map(|(packet, lane)| packet.vertex_index(lane)).collect();
+        Vertices { positions: self.triangles.positions.clone(), index }
+    }
+
+    /// Every primitive, by number.
+    pub fn primitives(&self) -> impl Iterator<Item = Primitive> + '_ {
+        self.triangles
+            .primitives(self.quads_from)
+            .chain(self.quads.primitives(self.analytic_from))
+            .chain(self.analytic.iter().copied())
+    }
+
+    pub fn primitive_count(&self) -> usize {
+        self.analytic_from as usize + self.analytic.len()
+    }
+
+    /// How many 4-wide nodes and how many packets (triangles and quads) the structure holds.
+    pub fn layout(&self) -> (usize, usize) {
+        let nodes = self.triangles.bvh.nodes.len() + self.quads.bvh.nodes.len() + self.shapes.nodes.len();
+        (nodes, self.triangles.packets.len() + self.quads.packets.len())
+    }
+
+    /// Bytes held by the BVH nodes and the primitives.
+    pub fn memory_bytes(&self) -> usize {
+        self.triangles.memory_bytes()
+            + self.quads.memory_bytes()
+            + self.shapes.memory_bytes()
+            + std::mem::size_of_val(self.analytic.as_slice())
+            + std::mem::size_of_val(self.analytic_group.as_slice())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bvh4::{LEAF, STACK};
+    use super::*;
+
+    #[test]
+    fn finds_the_nearest_of_mixed_primitives_and_stops_shadow_rays() {
+        let prims = [
+            Primitive::Sphere { center: Vec3::new(0.0, 0.0, -5.0), radius: 1.0 },
+            Primitive::Sphere { center: Vec3::new(0.0, 0.0, -10.0), radius: 1.0 },
+            Primitive::Quad { corner: Vec3::new(-1.0, -1.0, -2.0), edge1: Vec3::X * 0.5, edge2: Vec3::Y * 0.5 },
+            Primitive::Triangle([Vec3::new(2.0, 0.0, -3.0), Vec3::new(4.0, 0.0, -3.0), Vec3::new(3.0, 2.0, -3.0)]),
+        ];
+        let (accel, order) = Accel::build(&prims, &[0; 4], Vertices::unshared(&prims));
+        let hit = accel.intersect(Vec3::ZERO, -Vec3::Z, f32::MAX).unwrap();
+        assert_eq!(order[hit.primitive as usize], 0);
+        assert!((hit.t - 4.0).abs() < 1e-5);
+        let hit = accel.intersect(Vec3::new(3.0, 0.5, 0.0), -Vec3::Z, f32::MAX).unwrap();
+        assert_eq!(order[hit.primitive as usize], 3);
+        assert!(accel.occluded(Vec3::ZERO, -Vec3::Z, 4.5));
+        assert!(!accel.occluded(Vec3::ZERO, -Vec3::Z, 3.5));
+        assert!(accel.intersect(Vec3::ZERO, Vec3::Z, f32::MAX).is_none());
+        // -0.0 components, along every axis.
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            let (accel, _) =
+                Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0], Vertices::default());
+            assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
+            assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
+        }
+    }
+
+    /// Brute force over `prims`: the nearest t in (0, tmax) and which primitive.
+    fn nearest(prims: &[Primitive], o: Vec3, d: Vec3, tmax: f32) -> Option<(usize, f32)> {
+        let ray = geometry::Ray::new(o, d);
+        prims
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i, p.intersect(&ray, 0.0, tmax)))
+            .filter(|&(_, t)| t < tmax)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// Random triangles in fans of up to four about a shared hub vertex (so that triangles
+    /// share vertices and edges, as in a mesh), a ground quad, spheres and a cylinder.
+    fn random_scene(rng: &mut rand_pcg::Pcg32, triangles: usize) -> (Vec<Primitive>, Vertices) {
+        use rand::Rng;
+        let mut v = || Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
+        let mut vertices = Vertices::default();
+        let mut prims = Vec::new();
+        for k in 0..triangles {
+            let positions = &mut vertices.positions;
+            if k % 4 == 0 {
+                let c = v() * 4.0;
+                positions.extend([c + v() * 0.3, c + v() * 0.3]);
+                vertices.index.push([positions.len() as u32 - 2, positions.len() as u32 - 1, positions.len() as u32]);
+            } else {
+                let &[hub, _, last] = vertices.index.last().expect("a fan's first triangle");
+                vertices.index.push([hub, last, positions.len() as u32]);
+            }
+            let hub = positions[vertices.index.last().expect("pushed")[0] as usize];
+            positions.push(hub + v() * 0.3);
+            prims.push(Primitive::Triangle(vertices.index[k].map(|i| positions[i as usize])));
+        }
+        prims.push(Primitive::Quad {
+            corner: Vec3::new(-5.0, -4.5, -5.0),
+            edge1: Vec3::X * 10.0,
+            edge2: Vec3::Z * 10.0,
+        });
+        // Small quads side by side, which share packets across groups.
+        for k in 0..6 {
+            let corner = Vec3::new(-3.0 + k as f32 * 0.7, 3.0, v().z);
+            prims.push(Primitive::Quad { corner, edge1: Vec3::X * 0.6 + v() * 0.1, edge2: Vec3::Z * 0.6 + v() * 0.1 });
+        }
+        for _ in 0..6 {
+            prims.push(Primitive::Sphere { center: v() * 4.0, radius: 0.5 });
+        }
+        prims.push(Primitive::Cylinder { base: v(), axis: Vec3::Y, height: 2.0, radius: 0.3 });
+        (prims, vertices)
+    }
+
+    /// Against brute force over every primitive, on random rays through a random scene:
+    /// the same nearest primitive at the same t (the packet test is the scalar test, lane by
+    /// lane), and the same answer to every shadow query.
+    #[test]
+    fn closest_and_any_hit_match_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(7);
+        for triangles in [0, 1, 3, 5, 17, 2000] {
+            let (prims, vertices) = random_scene(&mut rng, triangles);
+            // Three groups, interleaved, so that leaves span groups.
+            let groups: Vec<u32> = (0..prims.len() as u32).map(|i| i % 3).collect();
+            let (accel, order) = Accel::build(&prims, &groups, vertices.clone());
+            assert_eq!(accel.primitive_count(), prims.len());
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert!(sorted.iter().enumerate().all(|(i, &j)| i as u32 == j), "order is a permutation");
+            assert!(accel.primitives().zip(&order).all(|(p, &j)| p == prims[j as usize]), "numbering follows `order`");
+            let rebuilt = accel.vertices();
+            assert_eq!((&rebuilt.positions, rebuilt.index.len()), (&vertices.positions, triangles));
+            assert!(
+                rebuilt.index.iter().zip(&order).all(|(v, &j)| *v == vertices.index[j as usize]),
+                "triangles keep their vertices"
+            );
+            let (mut hits, mut blocked) = (0, 0);
+            for _ in 0..4000 {
+                let o = Vec3::new(rng.random(), rng.random(), rng.random()) * 12.0 - 6.0;
+                let d = (Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0).normalize();
+                let tmax = if rng.random::<f32>() < 0.5 { f32::INFINITY } else { rng.random::<f32>() * 8.0 };
+                let expected = nearest(&prims, o, d, tmax);
+                let got = accel.intersect(o, d, tmax);
+                assert_eq!(got.map(|h| (order[h.primitive as usize] as usize, h.t)), expected, "{o} {d} {tmax}");
+                if let Some(h) = got {
+                    let p = prims[order[h.primitive as usize] as usize];
+                    assert_eq!(accel.primitive(h.primitive), p);
+                    assert_eq!(accel.group(&h), groups[order[h.primitive as usize] as usize]);
+                    assert_eq!(accel.hit(&h, o, d), p.hit(o, d, h.t), "the packet's uv is the scalar test's");
+                    let j = order[h.primitive as usize] as usize;
+                    assert_eq!(accel.vertex_index(&h), (j < triangles).then(|| vertices.index[j]));
+                    hits += 1;
+                }
+                let shadow = accel.occluded(o, d, tmax);
+                assert_eq!(shadow, expected.is_some(), "{o} {d} {tmax}");
+                blocked += shadow as u32;
+            }
+            assert!(hits > 400 && blocked == hits, "{triangles} triangles: {hits} hits");
+            assert!(
+                accel.quads.packets.len() < 7,
+                "the 7 quads of 3 groups share packets: {}",
+                accel.quads.packets.len()
+            );
+        }
+    }
+
+    /// Quads whose boxes overlap (a closed box's walls, seen from inside) go in one leaf, the
+    /// surface area heuristic's choice, and quads far apart under a tree; both answer as brute
+    /// force does.
+    #[test]
+    fn overlapping_quads_share_one_leaf_and_scattered_ones_a_tree() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
+        // Twelve walls (each of the six faces in two halves) and a box of four sides inside.
+        let mut walls = Vec::new();
+        for axis in 0..3 {
+            let (u, v) = (Vec3::AXES[(axis + 1) % 3], Vec3::AXES[(axis + 2) % 3]);
+            for side in [-1.0f32, 1.0] {
+                for half in [0.0f32, 1.0] {
+                    let corner = Vec3::AXES[axis] * side - u - v + v * half;
+                    walls.push(Primitive::Quad { corner, edge1: u * 2.0, edge2: v });
+                }
+            }
+        }
+        for k in 0..4 {
+            let (e1, e2) = (Vec3::Y * 0.6, if k % 2 == 0 { Vec3::X * 0.4 } else { Vec3::Z * 0.4 });
+            let corner = Vec3::new(-0.2, -1.0, -0.2) + if k < 2 { Vec3::ZERO } else { Vec3::new(0.4, 0.0, 0.4) - e2 };
+            walls.push(Primitive::Quad { corner, edge1: e1, edge2: e2 });
+        }
+        let scattered: Vec<Primitive> = (0..16)
+            .map(|k| Primitive::Quad {
+                corner: Vec3::new((k % 4) as f32 * 10.0, 0.0, (k / 4) as f32 * 10.0),
+                edge1: Vec3::X,
+                edge2: Vec3::Z,
+            })
+            .collect();
+        for (prims, one_leaf) in [(walls, true), (scattered, false)] {
+            let (accel, order) = Accel::build(&prims, &vec![0; prims.len()], Vertices::default());
+            assert_eq!(accel.quads.bvh.root & LEAF != 0, one_leaf, "root {:x}", accel.quads.bvh.root);
+            let mut hits = 0;
+            for _ in 0..4000 {
+                let [a, b, c] =
+                    std::array::from_fn(|_| Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0);
+                let (o, d) = if one_leaf {
+                    (a * 0.9, b.normalize())
+                } else {
+                    // From above toward near one of the quads, which a quarter of these rays hit.
+                    let k = rng.random_range(0..16);
+                    let at = Vec3::new((k % 4) as f32 * 10.0 + c.x + 0.5, 0.0, (k / 4) as f32 * 10.0 + c.z + 0.5);
+                    let o = at + Vec3::new(0.0, 3.0, 0.0) + a;
+                    (o, (at - o).normalize())
+                };
+                let expected = nearest(&prims, o, d, f32::INFINITY);
+                assert_eq!(
+                    accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)),
+                    expected,
+                    "{o} {d}"
+                );
+                assert_eq!(accel.occluded(o, d, f32::INFINITY), expected.is_some(), "{o} {d}");
+                hits += expected.is_some() as u32;
+            }
+            assert!(hits > 400, "{hits} hits");
+        }
+    }
+
+    /// A ray with a NaN or infinite component hits nothing, in every kind of primitive. (NaN
+    /// passes the box tests' min/max as the other operand, so such a ray used to enter a
+    /// node's empty slots and index past the packets.)
+    #[test]
+    fn non_finite_rays_hit_nothing() {
+        use rand::SeedableRng;
+        let (prims, vertices) = random_scene(&mut rand_pcg::Pcg32::seed_from_u64(11), 200);
+        let (accel, _) = Accel::build(&prims, &vec![0; prims.len()], vertices);
+        let o = Vec3::new(0.1, 0.2, -7.0);
+        assert!(accel.intersect(o, Vec3::Z, f32::INFINITY).is_some(), "the finite ray hits");
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            for axis in 0..3 {
+                let (mut o_bad, mut d_bad) = (o, Vec3::Z);
+                o_bad[axis] = bad;
+                d_bad[axis] = bad;
+                for (o, d) in [(o_bad, Vec3::Z), (o, d_bad)] {
+                    assert!(accel.intersect(o, d, f32::INFINITY).is_none(), "{o} {d}");
+                    assert!(!accel.occluded(o, d, f32::INFINITY), "{o} {d}");
+                }
+            }
+        }
+    }
+
+    /// Nested triangles, each 1.0012× the last, build a tree far deeper than the fixed traversal
+    /// stack; traversal then takes a heap stack and stays exact.
+    #[test]
+    fn deep_trees_traverse_with_a_heap_stack() {
+        use rand::{Rng, SeedableRng};
+        let prims: Vec<Primitive> = (0..10000)
+            .map(|k| {
+                let (s, z) = (1.0012f32.powi(k - 5000), k as f32 * 0.0006);
+                Primitive::Triangle([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)])
+            })
+            .collect();
+        let (accel, order) = Accel::build(&prims, &vec![0; prims.len()], Vertices::unshared(&prims));
+        assert!(accel.triangles.bvh.stack_needed > STACK, "stack needed: {}", accel.triangles.bvh.stack_needed);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let o = Vec3::new(rng.random::<f32>() - 0.5, rng.random::<f32>() - 0.5, rng.random::<f32>() * 6.0 - 1.0)
+                * Vec3::new(4.0, 4.0, 1.0);
+            let d = (Vec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0).normalize();
+            let expected = nearest(&prims, o, d, f32::INFINITY);
+            assert_eq!(
+                accel.intersect(o, d, f32::INFINITY).map(|h| (order[h.primitive as usize] as usize, h.t)),
+                expected
+            );
+            assert_eq!(accel.occluded(o, d, f32::INFINITY), expected.is_some());
+            hits += expected.is_some() as u32;
+        }
+        assert!(hits > 500, "{hits}");
+    }
+}

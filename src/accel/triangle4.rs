@@ -1,0 +1,116 @@
+//! Up to four triangles in SIMD lanes, tested against one ray at once.
+
+use super::packet::{Packet, nearest_lane};
+use crate::geometry::{Primitive, Ray, Shear, intersect_triangle};
+use glam::{Vec2, Vec3, Vec4};
+
+/// Up to four triangles in SIMD lanes, as the indices of their vertices in the mesh's shared
+/// positions ([vertex][lane]), tested against one ray at once by the same watertight test,
+/// step for step, as `intersect_triangle`: the lanes give bit-identical t. Unused lanes
+/// repeat the last triangle. Indices rather than vertex copies: 48 bytes a packet instead of
+/// 144, and the shading data's look-up for free; gathering the vertices costs ~5–10 % of the
+/// ray rate on the bench scenes (docs/performance.md).
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+pub struct Triangle4 {
+    index: [[u32; 4]; 3],
+}
+
+impl Triangle4 {
+    /// Packs 1 to 4 triangles, given by vertex indices.
+    pub fn new(triangles: &[[u32; 3]]) -> Self {
+        let lane = |i: usize| triangles[i.min(triangles.len() - 1)];
+        Self { index: std::array::from_fn(|k| std::array::from_fn(|i| lane(i)[k])) }
+    }
+
+    /// Lane `lane`'s vertex indices.
+    pub fn vertex_index(&self, lane: usize) -> [u32; 3] {
+        self.index.map(|k| k[lane])
+    }
+
+    pub fn triangle(&self, positions: &[Vec3], lane: usize) -> [Vec3; 3] {
+        self.vertex_index(lane).map(|i| positions[i as usize])
+    }
+
+    /// Vertex `k` of the four lanes, axis by axis. (Written lane by lane: gathering with
+    /// `array::map` compiled to code that cost the bunny 20 % of its ray rate.)
+    #[inline(always)]
+    fn gather(&self, positions: &[Vec3], k: usize) -> [Vec4; 3] {
+        let p: [Vec3; 4] = std::array::from_fn(|lane| positions[self.index[k][lane] as usize]);
+        [
+            Vec4::new(p[0].x, p[1].x, p[2].x, p[3].x),
+            Vec4::new(p[0].y, p[1].y, p[2].y, p[3].y),
+            Vec4::new(p[0].z, p[1].z, p[2].z, p[3].z),
+        ]
+    }
+
+    /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
+    /// first of equals, so a repeated triangle never shadows its original.
+    // Out of line, as LLVM left it while it lived in another module: inlined into both
+    // traversals, a bunny render took 351.3M instructions against 344.2M, the Cornell box
+    // 572.1M against 538.2M (callgrind, 128², 4 spp, 1 thread).
+    #[inline(never)]
+    pub fn intersect(&self, positions: &[Vec3], ray: &Ray, shear: &Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        let [kx, ky, kz] = shear.axes.map(usize::from);
+        let (o, s) = (ray.o.to_array(), shear.s);
+        let rel = |p: &[Vec4; 3]| {
+            let qz = p[kz] - Vec4::splat(o[kz]);
+            (
+                p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz,
+                p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz,
+                Vec4::splat(s.z) * qz,
+            )
+        };
+        let (a, b, c) =
+            (rel(&self.gather(positions, 0)), rel(&self.gather(positions, 1)), rel(&self.gather(positions, 2)));
+        let e0 = b.0 * c.1 - b.1 * c.0;
+        let e1 = c.0 * a.1 - c.1 * a.0;
+        let e2 = a.0 * b.1 - a.1 * b.0;
+        let zero = Vec4::ZERO;
+        if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).any() {
+            // An edge through the ray exactly: the scalar test redoes it in f64.
+            return (0..4)
+                .filter_map(|i| intersect_triangle(self.triangle(positions, i), ray, shear).map(|(t, b)| (i, t, b)))
+                .filter(|&(_, t, _)| t < tmax)
+                .min_by(|x, y| x.1.total_cmp(&y.1));
+        }
+        let negative = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
+        let positive = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
+        let det = e0 + e1 + e2;
+        let t = (e0 * a.2 + e1 * b.2 + e2 * c.2) / det;
+        // t > 0 and t < tmax also reject det = 0 (t = ±inf or NaN) and non-finite t.
+        let hit = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(tmax.min(f32::MAX)));
+        let i = nearest_lane(hit.bitmask(), t)?;
+        Some((i, t[i], Vec2::new(e1[i] / det[i], e2[i] / det[i])))
+    }
+}
+
+/// Mesh triangles merge whatever the areas: neighbours in a mesh are small beside the mesh,
+/// and merging by the heuristic alone measured no faster on the bunny and the 2M mesh while
+/// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
+impl Packet for Triangle4 {
+    /// Two packets: against one, 17–19 % fewer bytes a triangle (fewer nodes) at the same
+    /// speed (docs/performance.md).
+    const LEAF_SIZE: usize = 8;
+    const MERGE_AREA: f32 = f32::INFINITY;
+    /// A mesh is one group, so its packets almost never span two: a group per packet is about
+    /// 1 byte a triangle instead of 4.
+    const MIXES_GROUPS: bool = false;
+    /// The triangle's vertex indices.
+    type Lane = [u32; 3];
+    type Prepared = Shear;
+    fn pack(lanes: &[[u32; 3]]) -> Self {
+        Triangle4::new(lanes)
+    }
+    fn unpack(&self, positions: &[Vec3], lane: usize) -> Primitive {
+        Primitive::Triangle(self.triangle(positions, lane))
+    }
+    #[inline(always)]
+    fn prepare(ray: &Ray) -> Shear {
+        Shear::new(ray)
+    }
+    #[inline(always)]
+    fn intersect(&self, positions: &[Vec3], ray: &Ray, shear: &Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
+        Triangle4::intersect(self, positions, ray, shear, tmax)
+    }
+}

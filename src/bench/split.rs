@@ -1,0 +1,114 @@
+//! A render's time split into its tracing and the rest, behind `cargo bench --bench split`.
+
+use super::rays::Ray;
+use crate::accel::Accel;
+use crate::integrator::Tracer;
+use crate::render;
+use crate::scene::Scene;
+use glam::Vec3;
+use std::time::Instant;
+
+/// A 1-thread render's time split into its tracing and the rest (hit points, shading, light
+/// and BRDF samples, the sampler), behind `cargo bench --bench split`.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct TracingSplit {
+    /// Closest-hit and shadow rays of the render.
+    pub rays: usize,
+    pub shadow_rays: usize,
+    /// Every pixel's samples, in the renderer's tile order, without the film: the best of
+    /// `repeats`.
+    pub render_seconds: f64,
+    /// The same rays traced again alone, in the order the render traced them: the best of
+    /// `repeats`. Alone they keep the caches and the branch history to themselves, so this
+    /// is at most what tracing takes of the render, and `render_seconds` less it at least
+    /// what the rest does.
+    pub tracing_seconds: f64,
+}
+
+/// The scene's BVH, keeping every ray it is asked to trace: (ray, whether a shadow ray).
+struct RayLog<'a> {
+    accel: &'a Accel,
+    rays: std::cell::RefCell<Vec<(Ray, bool)>>,
+}
+
+impl Tracer for RayLog<'_> {
+    fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<crate::accel::Intersection> {
+        self.rays.borrow_mut().push((Ray { o, d, tmax }, false));
+        self.accel.intersect(o, d, tmax)
+    }
+
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
+        self.rays.borrow_mut().push((Ray { o, d, tmax }, true));
+        self.accel.occluded(o, d, tmax)
+    }
+}
+
+/// Every sample of every pixel of `scene`, tile by tile as `render` takes them, its rays
+/// answered by `tracer`; the sum of the radiance, so that none of the work is optimised away.
+fn render_samples(scene: &Scene, tracer: &impl Tracer) -> f32 {
+    let s = &scene.settings;
+    let mut sum = 0.0;
+    for (x0, y0, w, h) in render::tiles(s.width, s.height) {
+        for py in y0..y0 + h {
+            for px in x0..x0 + w {
+                for k in 0..s.spp {
+                    sum += render::camera_sample(scene, tracer, px, py, k).radiance.x;
+                }
+            }
+        }
+    }
+    sum
+}
+
+/// Splits a 1-thread render of `scene` into tracing and the rest (`TracingSplit`). The
+/// render and the replay alternate, so that the machine's drift falls on both alike.
+pub fn tracing_split(scene: &Scene, repeats: u32) -> TracingSplit {
+    let log = RayLog { accel: &scene.accel, rays: Default::default() };
+    render_samples(scene, &log);
+    let rays = log.rays.into_inner();
+    let seconds = |f: &dyn Fn()| {
+        let start = Instant::now();
+        f();
+        start.elapsed().as_secs_f64()
+    };
+    let (mut render_seconds, mut tracing_seconds) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..repeats.max(1) {
+        render_seconds = render_seconds.min(seconds(&|| {
+            std::hint::black_box(render_samples(scene, &scene.accel));
+        }));
+        tracing_seconds = tracing_seconds.min(seconds(&|| {
+            for &(r, shadow) in &rays {
+                if shadow {
+                    std::hint::black_box(scene.accel.occluded(r.o, r.d, r.tmax));
+                } else {
+                    std::hint::black_box(scene.accel.intersect(r.o, r.d, r.tmax));
+                }
+            }
+        }));
+    }
+    TracingSplit { rays: rays.len(), shadow_rays: rays.iter().filter(|r| r.1).count(), render_seconds, tracing_seconds }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use crate::render::{self, Options};
+    use crate::scene::parse_overrides;
+    use std::path::Path;
+
+    /// The split's log holds every ray a render traces: as many as the render counts, shadow
+    /// rays among them.
+    #[test]
+    fn the_split_replays_every_ray_the_render_traces() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench/cornell.toml");
+        let scene =
+            Scene::load(&path, &parse_overrides(["film.width=16", "film.height=16", "render.spp=2"]).unwrap()).unwrap();
+        let split = tracing_split(&scene, 1);
+        let rendered = render::render(&scene, Options { threads: Some(1), ..Options::default() }, &|_| {}).unwrap();
+        assert_eq!(split.rays as u64, rendered.film.rays);
+        // A shadow ray for a little over half the hits (36 % of the rays at 512², 4 spp): the
+        // light hangs just below the ceiling and faces down, so the ceiling never sees it.
+        assert!(split.shadow_rays > split.rays / 5 && split.shadow_rays < split.rays / 2, "{split:?}");
+    }
+}
