@@ -11,6 +11,7 @@
 //! mean-bias z-score of each channel, Σ(a − b) / sqrt(Σ se²), is within the level
 //! Šidák-corrected over the three channels.
 
+use crate::image::{Image, rel_mse};
 use glam::{DVec3, Vec3};
 use statrs::distribution::{ContinuousCDF, Normal};
 
@@ -18,18 +19,6 @@ pub const Z_FLOOR_ABS: f64 = 1e-4;
 pub const Z_FLOOR_REL: f64 = 1e-3;
 pub const PIXEL_PASS_FRACTION: f64 = 0.9975;
 const ALPHA: f64 = 0.01;
-
-/// An image in memory: row-major RGB from the top-left, with what its EXR said.
-#[derive(Clone, Debug)]
-pub struct Image {
-    pub width: usize,
-    pub height: usize,
-    pub rgb: Vec<Vec3>,
-    /// The per-sample variance layer, when the file had one.
-    pub variance: Option<Vec<Vec3>>,
-    /// The `spp` header attribute, when the file had one.
-    pub spp: Option<u32>,
-}
 
 #[derive(Clone, Debug)]
 pub struct ZTest {
@@ -55,7 +44,7 @@ pub struct Comparison {
     pub mean_a: DVec3,
     pub mean_b: DVec3,
     pub rmse: DVec3,
-    /// Mean of (a − b)² / (b² + 1e-2) over pixels: relative MSE as pbrt and Mitsuba report it.
+    /// `image::rel_mse`.
     pub rel_mse: DVec3,
     pub max_error: f64,
     pub nonfinite_a: usize,
@@ -110,8 +99,7 @@ pub fn compare(a: &Image, b: &Image, noise: Option<Noise>) -> Result<Comparison,
         return Err("a variance image differs in size from the images".into());
     }
     let n = a.rgb.len() as f64;
-    let (mut sum_a, mut sum_b, mut se, mut rel, mut max_error) =
-        (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0f64);
+    let (mut sum_a, mut sum_b, mut se, mut max_error) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0f64);
     for (pa, pb) in a.rgb.iter().zip(&b.rgb) {
         let (pa, pb) = (pa.as_dvec3(), pb.as_dvec3());
         if !pa.is_finite() || !pb.is_finite() {
@@ -121,7 +109,6 @@ pub fn compare(a: &Image, b: &Image, noise: Option<Noise>) -> Result<Comparison,
         sum_a += pa;
         sum_b += pb;
         se += d * d;
-        rel += d * d / (pb * pb + DVec3::splat(1e-2));
         max_error = max_error.max(d.abs().max_element());
     }
     let nonfinite = |img: &Image| img.rgb.iter().filter(|p| !p.is_finite()).count();
@@ -130,7 +117,7 @@ pub fn compare(a: &Image, b: &Image, noise: Option<Noise>) -> Result<Comparison,
         mean_a: sum_a / n,
         mean_b: sum_b / n,
         rmse: (se / n).map(f64::sqrt),
-        rel_mse: rel / n,
+        rel_mse: rel_mse(&a.rgb, &b.rgb),
         max_error,
         nonfinite_a: nonfinite(a),
         nonfinite_b: nonfinite(b),
@@ -164,9 +151,10 @@ fn z_test(a: &Image, b: &Image, noise: Noise) -> ZTest {
 
 /// A false-colour picture of the error: |z| / threshold (with a variance) or the relative
 /// error ×10 (without), 0 black, 1 red, ≥ 2 yellow-white.
-pub fn error_colours(a: &Image, b: &Image, noise: Option<Noise>) -> Vec<Vec3> {
+pub fn error_colours(a: &Image, b: &Image, noise: Option<Noise>) -> Image {
     let threshold = sidak_z(ALPHA, 3 * a.rgb.len());
-    a.rgb
+    let rgb = a
+        .rgb
         .iter()
         .zip(&b.rgb)
         .enumerate()
@@ -182,7 +170,8 @@ pub fn error_colours(a: &Image, b: &Image, noise: Option<Noise>) -> Vec<Vec3> {
             let e = if e.is_finite() { e as f32 } else { 2.0 };
             Vec3::new(e.min(1.0), (e - 1.0).clamp(0.0, 1.0), (e - 1.5).clamp(0.0, 0.5) * 2.0)
         })
-        .collect()
+        .collect();
+    Image::new(a.width, a.height, rgb)
 }
 
 #[cfg(test)]
@@ -190,7 +179,7 @@ mod tests {
     use super::*;
 
     fn image(v: Vec<Vec3>) -> Image {
-        Image { width: v.len(), height: 1, rgb: v, variance: None, spp: None }
+        Image::new(v.len(), 1, v)
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Speed against accuracy: a scene rendered with each strategy at each sample count, its
 //! error against a reference, and a log–log chart of error against time.
 
-use crate::compare::Image;
+use crate::image::{Image, rel_mse};
 use crate::scene::{Scene, parse_overrides};
 use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
@@ -34,21 +34,29 @@ impl Point {
     }
 }
 
-/// The errors of `a` against the reference `b`: (relMSE, RMSE, 99.9th percentile).
-pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> (f64, f64, f64) {
-    let (mut rel, mut se) = (0.0, 0.0);
+/// A render's error against a reference, each figure averaged over the three channels.
+#[derive(Clone, Copy, Debug)]
+pub struct Errors {
+    /// `image::rel_mse`.
+    pub rel_mse: f64,
+    pub rmse: f64,
+    /// The 99.9th percentile of the per-pixel absolute error (largest channel): fireflies.
+    pub p999: f64,
+}
+
+/// The errors of `a` against the reference `b`.
+pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> Errors {
+    let mut se = 0.0;
     let mut per_pixel: Vec<f64> = Vec::with_capacity(a.len());
     for (pa, pb) in a.iter().zip(b) {
         let d = (*pa - *pb).as_dvec3();
-        let pb = pb.as_dvec3();
-        rel += (d * d / (pb * pb + glam::DVec3::splat(1e-2))).element_sum() / 3.0;
         se += (d * d).element_sum() / 3.0;
         per_pixel.push(d.abs().max_element());
     }
     per_pixel.sort_by(f64::total_cmp);
     let n = a.len() as f64;
     let p999 = per_pixel[((0.999 * (n - 1.0)).round() as usize).min(per_pixel.len() - 1)];
-    (rel / n, (se / n).sqrt(), p999)
+    Errors { rel_mse: rel_mse(a, b).element_sum() / 3.0, rmse: (se / n).sqrt(), p999 }
 }
 
 /// Renders the scene (at the reference's resolution, seed `seed`) for each strategy, sampler
@@ -89,7 +97,7 @@ pub fn converge(
                 )?;
                 let scene = Scene::parse(&text, scene_path, &all)?;
                 let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
-                let (rel_mse, rmse, p999) = errors(&rendered.film.mean(), &reference.rgb);
+                let Errors { rel_mse, rmse, p999 } = errors(&rendered.film.mean(), &reference.rgb);
                 let (strategy, sampler, label) =
                     (strategy.to_string(), scene.settings.sampler.name().to_string(), label.clone());
                 points.push(Point {

@@ -2,6 +2,7 @@
 //! out; and the stored low-resolution references every figure and test scene is checked
 //! against. Scene files are compiled in, so `lobe figures` runs from any directory.
 
+use crate::image::Image;
 use crate::scene::{Scene, parse_overrides};
 use anyhow::{Context, Result};
 use std::path::Path;
@@ -182,9 +183,10 @@ pub fn render_figures(out: &Path, quick: bool, only: &[String]) -> Result<Vec<Ma
                 if figure.views.len() == 1 { figure.name.to_string() } else { format!("{}-{}", figure.name, k + 1) };
             let film = &rendered.film;
             crate::output::write_exr(&out.join(format!("{stem}.exr")), film, crate::output::Layers::default())?;
-            crate::output::write_png(&out.join(format!("{stem}.png")), film.width, film.height, &film.mean(), 0.0)?;
+            let image = film.image();
+            crate::output::write_png(&out.join(format!("{stem}.png")), &image, 0.0)?;
             views.push((view.label, format!("{stem}.png"), film.width, film.height, film.spp, rendered.seconds));
-            images.push((film.width, film.height, film.mean()));
+            images.push(image);
         }
         // A single view is its own composition.
         let composed = if images.len() == 1 { views[0].1.clone() } else { format!("{}-composed.png", figure.name) };
@@ -198,21 +200,21 @@ pub fn render_figures(out: &Path, quick: bool, only: &[String]) -> Result<Vec<Ma
 }
 
 /// Lays images side by side, top-aligned, 8 px of black between them.
-fn write_strip(path: &Path, images: &[(u32, u32, Vec<glam::Vec3>)]) -> Result<()> {
-    const GAP: u32 = 8;
-    let width = images.iter().map(|i| i.0).sum::<u32>() + GAP * (images.len() as u32 - 1);
-    let height = images.iter().map(|i| i.1).max().unwrap_or(1);
-    let mut pixels = vec![glam::Vec3::ZERO; (width * height) as usize];
+fn write_strip(path: &Path, images: &[Image]) -> Result<()> {
+    const GAP: usize = 8;
+    let width = images.iter().map(|i| i.width).sum::<usize>() + GAP * (images.len() - 1);
+    let height = images.iter().map(|i| i.height).max().unwrap_or(1);
+    let mut strip = Image::new(width, height, vec![glam::Vec3::ZERO; width * height]);
     let mut x0 = 0;
-    for (w, h, px) in images {
-        for y in 0..*h {
-            for x in 0..*w {
-                pixels[(y * width + x0 + x) as usize] = px[(y * w + x) as usize];
+    for image in images {
+        for y in 0..image.height {
+            for x in 0..image.width {
+                strip.rgb[y * width + x0 + x] = image.rgb[y * image.width + x];
             }
         }
-        x0 += w + GAP;
+        x0 += image.width + GAP;
     }
-    crate::output::write_png(path, width, height, &pixels, 0.0)
+    crate::output::write_png(path, &strip, 0.0)
 }
 
 fn write_index(path: &Path, made: &[Made], quick: bool) -> Result<()> {

@@ -151,6 +151,12 @@ impl Film {
             .collect()
     }
 
+    /// The image: the pixel estimates, their per-sample variance and the sample count.
+    pub fn image(&self) -> crate::image::Image {
+        let (width, height) = (self.width as usize, self.height as usize);
+        crate::image::Image { width, height, rgb: self.mean(), variance: Some(self.variance()), spp: Some(self.spp) }
+    }
+
     /// Whether the film keeps the first-hit AOVs (`albedo`, `normal` and `depth` are empty
     /// otherwise).
     pub fn has_aovs(&self) -> bool {

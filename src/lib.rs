@@ -21,6 +21,7 @@ pub mod distribution;
 pub mod figures;
 pub mod film;
 pub mod geometry;
+pub mod image;
 pub mod integrator;
 pub mod lights;
 pub mod output;

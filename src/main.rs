@@ -329,7 +329,7 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     output::write_exr(&output, film, layers)?;
     if let Some(png) = &args.png {
-        output::write_png(png, film.width, film.height, &film.mean(), args.exposure)?;
+        output::write_png(png, &film.image(), args.exposure)?;
     }
     let samples = film.width as f64 * film.height as f64 * film.spp as f64;
     let stats = serde_json::json!({
@@ -455,7 +455,7 @@ fn compare(args: CompareArgs) -> Result<bool> {
         out!("mean bias z {} (need |z| <= {:.2})", rgb(z.bias_z), z.bias_threshold);
     }
     if let Some(diff) = &args.diff {
-        output::write_png(diff, a.width as u32, a.height as u32, &lobe::compare::error_colours(&a, &b, z_input), 0.0)?;
+        output::write_png(diff, &lobe::compare::error_colours(&a, &b, z_input), 0.0)?;
     }
     let verdict = match (&c.z, c.passed()) {
         (_, false) => "FAIL",

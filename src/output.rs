@@ -1,5 +1,6 @@
 //! Writing files so that a reader never sees half of one.
 
+use crate::image::Image;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 
@@ -66,20 +67,9 @@ pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers) -> Resul
     })
 }
 
-/// Reads the first RGB(A) layer of an EXR: (width, height, pixels row-major from the top).
-pub fn read_exr_rgb(path: &Path) -> Result<(usize, usize, Vec<glam::Vec3>)> {
-    let image = exr::prelude::read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), res.height(), vec![glam::Vec3::ZERO; res.width() * res.height()]),
-        |(w, _, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = glam::Vec3::new(r, g, b),
-    )
-    .map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
-    Ok(image.layer_data.channel_data.pixels)
-}
-
 /// A lat-long environment map from an EXR, scaled by `scale`.
 pub fn read_environment(path: &Path, scale: glam::Vec3) -> Result<crate::lights::Environment> {
-    let (w, h, texels) = read_exr_rgb(path)?;
+    let crate::image::Image { width: w, height: h, rgb: texels, .. } = read_image(path)?;
     if let Some(i) = texels.iter().position(|t| !t.is_finite() || t.min_element() < 0.0) {
         anyhow::bail!(
             "{}: texel ({}, {}) = {}: expected finite radiance >= 0",
@@ -93,17 +83,25 @@ pub fn read_environment(path: &Path, scale: glam::Vec3) -> Result<crate::lights:
 }
 
 /// An 8-bit sRGB preview: each value times 2^exposure, clamped, sRGB-encoded.
-pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[glam::Vec3], exposure: f32) -> Result<()> {
+pub fn write_png(path: &Path, image: &Image, exposure: f32) -> Result<()> {
     let gain = exposure.exp2();
     let encode = |v: f32| {
         let v = (v * gain).clamp(0.0, 1.0);
         let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
         (s * 255.0 + 0.5) as u8
     };
-    let bytes: Vec<u8> = pixels.iter().flat_map(|p| [encode(p.x), encode(p.y), encode(p.z)]).collect();
+    let bytes: Vec<u8> = image.rgb.iter().flat_map(|p| [encode(p.x), encode(p.y), encode(p.z)]).collect();
     write_atomically(path, |tmp| {
-        image::save_buffer_with_format(tmp, &bytes, width, height, image::ColorType::Rgb8, image::ImageFormat::Png)
-            .with_context(|| format!("cannot write {}", path.display()))
+        let (width, height) = (image.width as u32, image.height as u32);
+        ::image::save_buffer_with_format(
+            tmp,
+            &bytes,
+            width,
+            height,
+            ::image::ColorType::Rgb8,
+            ::image::ImageFormat::Png,
+        )
+        .with_context(|| format!("cannot write {}", path.display()))
     })
 }
 
@@ -136,9 +134,9 @@ pub fn check_extension(flag: &str, path: &Path, ext: &str) -> Result<()> {
     anyhow::bail!("{flag} {}: expected a file name ending in .{ext}, the format written there", path.display())
 }
 
-/// Reads an EXR's first layer as an [`crate::compare::Image`]: channels R, G, B (required),
-/// `variance.{R,G,B}` and the `spp` attribute when present.
-pub fn read_image(path: &Path) -> Result<crate::compare::Image> {
+/// Reads an EXR's first layer: channels R, G, B (required), `variance.{R,G,B}` and the `spp`
+/// attribute when present. The one EXR reader: images, references and environment maps.
+pub fn read_image(path: &Path) -> Result<Image> {
     use exr::prelude::*;
     let image = read()
         .no_deep_data()
@@ -147,7 +145,7 @@ pub fn read_image(path: &Path) -> Result<crate::compare::Image> {
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .map_err(|e| anyhow::anyhow!("{}: not a readable EXR ({e})", path.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
     let layer = &image.layer_data;
     let (width, height) = (layer.size.width(), layer.size.height());
     let channel = |name: &str| -> Option<Vec<f32>> {
@@ -163,12 +161,13 @@ pub fn read_image(path: &Path) -> Result<crate::compare::Image> {
         let (r, g, b) = (r?, g?, b?);
         Some((0..r.len()).map(|i| glam::Vec3::new(r[i], g[i], b[i])).collect())
     };
-    let rgb = rgb_of("").ok_or_else(|| anyhow::anyhow!("{}: no R, G, B channels", path.display()))?;
+    let rgb = rgb_of("")
+        .ok_or_else(|| anyhow::anyhow!("{}: not a readable RGB EXR (no R, G, B channels)", path.display()))?;
     let spp = match layer.attributes.other.get(&Text::from("spp")) {
         Some(AttributeValue::I32(n)) if *n > 0 => Some(*n as u32),
         _ => None,
     };
-    Ok(crate::compare::Image { width, height, rgb, variance: rgb_of("variance."), spp })
+    Ok(crate::image::Image { width, height, rgb, variance: rgb_of("variance."), spp })
 }
 
 #[cfg(test)]

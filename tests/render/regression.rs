@@ -12,8 +12,9 @@
 use super::render_film;
 use glam::Vec3;
 use lobe::brdf::{AshikhminShirley, Material};
-use lobe::compare::{Comparison, Image, Noise, compare};
+use lobe::compare::{Comparison, Noise, compare};
 use lobe::figures::{REFERENCES, Reference};
+use lobe::image::Image;
 use lobe::scene::Scene;
 use std::path::Path;
 
@@ -27,14 +28,10 @@ fn reference(name: &str) -> (&'static Reference, Image) {
 }
 
 fn image_of(scene: &Scene, scale: f32) -> Image {
-    let film = render_film(scene, 2);
-    Image {
-        width: film.width as usize,
-        height: film.height as usize,
-        rgb: film.mean().into_iter().map(|p| p * scale).collect(),
-        variance: Some(film.variance().into_iter().map(|v| v * scale * scale).collect()),
-        spp: Some(film.spp),
-    }
+    let mut image = render_film(scene, 2).image();
+    image.rgb.iter_mut().for_each(|p| *p *= scale);
+    image.variance.iter_mut().flatten().for_each(|v| *v *= scale * scale);
+    image
 }
 
 fn against(name: &str, mutate: impl Fn(&mut Scene), scale: f32) -> Comparison {

@@ -16,7 +16,7 @@ fn with(text: &str, sampling: &str, spp: u32, seed: u64) -> Scene {
 /// (relMSE, rays) of `sampling` at `spp` against a 2048-spp `mis` render of the same scene.
 fn cost_and_error(text: &str, sampling: &str, spp: u32, reference: &[glam::Vec3]) -> (f64, u64) {
     let film = render_film(&with(text, sampling, spp, 11), 2);
-    (errors(&film.mean(), reference).0, film.rays)
+    (errors(&film.mean(), reference).rel_mse, film.rays)
 }
 
 fn efficiency(text: &str, sampling: &str, spp: u32, reference: &[glam::Vec3]) -> f64 {
@@ -121,7 +121,7 @@ fn the_mixture_is_never_far_behind_and_never_worst() {
             let mut scene = r.scene(64, 3).unwrap();
             scene.settings.sampling = lobe::brdf::Sampling::from_name(sampling).unwrap();
             let film = render_film(&scene, 2);
-            1.0 / (errors(&film.mean(), &reference).0 * film.rays as f64)
+            1.0 / (errors(&film.mean(), &reference).rel_mse * film.rays as f64)
         };
         let (mis, lobe, cosine) = (eff("mis"), eff("lobe"), eff("cosine"));
         eprintln!(
