@@ -10,7 +10,7 @@
 //! docs/performance.md has the figures.
 
 use lobe::bench::{GLOSSY, SCENES, generate_meshes, tracing_split};
-use lobe::scene::{Scene, parse_overrides};
+use lobe::scene::{Overrides, Scene, parse_defines};
 use std::path::Path;
 
 const SPP: u32 = 4;
@@ -27,7 +27,7 @@ fn main() -> anyhow::Result<()> {
     );
     for (name, file) in SCENES.iter().filter(|(n, _)| only.is_empty() || only.iter().any(|o| o == n)) {
         for (variant, defs) in [("lambert", &[][..]), ("glossy", &GLOSSY[..])] {
-            let overrides = parse_overrides(defs.iter().map(|d| d.to_string()).chain([format!("render.spp={SPP}")]))?;
+            let overrides = Overrides { defines: parse_defines(defs.iter())?, spp: Some(SPP), ..Overrides::default() };
             let scene = Scene::load(&dir.join(file), &overrides)?;
             let t = tracing_split(&scene, REPEATS);
             let rest = t.render_seconds - t.tracing_seconds;

@@ -1,8 +1,10 @@
 //! Speed against accuracy: a scene rendered with each strategy at each sample count, its
 //! error against a reference, and a log–log chart of error against time.
 
+use crate::brdf::Sampling;
 use crate::image::{Image, rel_mse};
-use crate::scene::{Scene, parse_overrides};
+use crate::sampler::SamplerKind;
+use crate::scene::{Define, Overrides, Scene};
 use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use std::path::Path;
@@ -63,43 +65,40 @@ pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> Errors {
 /// (none named: the scene's own) and spp.
 pub fn converge(
     scene_path: &Path,
-    overrides: &[String],
+    defines: &[Define],
     reference: &Image,
-    strategies: &[&str],
-    samplers: &[&str],
+    strategies: &[Sampling],
+    samplers: &[SamplerKind],
     spps: &[u32],
     seed: u64,
 ) -> Result<Vec<Point>> {
     let text = std::fs::read_to_string(scene_path).with_context(|| format!("cannot read {}", scene_path.display()))?;
     let mut points = Vec::new();
     // No samplers named: the scene's own.
-    let choices: Vec<Option<&str>> =
+    let choices: Vec<Option<SamplerKind>> =
         if samplers.is_empty() { vec![None] } else { samplers.iter().map(|&s| Some(s)).collect() };
     for &strategy in strategies {
         for &sampler in &choices {
             let label = match sampler {
-                Some(name) if samplers.len() > 1 => format!("{strategy} {name}"),
-                _ => strategy.to_string(),
+                Some(s) if samplers.len() > 1 => format!("{} {}", strategy.name(), s.name()),
+                _ => strategy.name().to_string(),
             };
             for &spp in spps {
-                let all = parse_overrides(
-                    overrides
-                        .iter()
-                        .cloned()
-                        .chain([
-                            format!("film.width={}", reference.width),
-                            format!("film.height={}", reference.height),
-                            format!("render.spp={spp}"),
-                            format!("render.seed={seed}"),
-                            format!("render.sampling=\"{strategy}\""),
-                        ])
-                        .chain(sampler.map(|name| format!("render.sampler=\"{name}\""))),
-                )?;
-                let scene = Scene::parse(&text, scene_path, &all)?;
+                let overrides = Overrides {
+                    defines: defines.to_vec(),
+                    width: Some(reference.width as u32),
+                    height: Some(reference.height as u32),
+                    spp: Some(spp),
+                    seed: Some(seed),
+                    sampling: Some(strategy),
+                    sampler,
+                    ..Overrides::default()
+                };
+                let scene = Scene::parse(&text, scene_path, &overrides)?;
                 let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
                 let Errors { rel_mse, rmse, p999 } = errors(&rendered.film.mean(), &reference.rgb);
                 let (strategy, sampler, label) =
-                    (strategy.to_string(), scene.settings.sampler.name().to_string(), label.clone());
+                    (strategy.name().to_string(), scene.settings.sampler.name().to_string(), label.clone());
                 points.push(Point {
                     strategy,
                     sampler,

@@ -1,16 +1,19 @@
-//! The paper's figures as data: which scene, which renders (overrides), how they are laid
+//! The paper's figures as data: which scene, which renders (views), how they are laid
 //! out; and the stored low-resolution references every figure and test scene is checked
 //! against. Scene files are compiled in, so `lobe figures` runs from any directory.
 
 use crate::image::Image;
-use crate::scene::{Scene, parse_overrides};
+use crate::sampler::SamplerKind;
+use crate::scene::{Overrides, Scene, parse_defines};
 use anyhow::{Context, Result};
 use std::path::Path;
 
-/// One render of a figure: a label and the `-D` overrides that make it.
+/// One render of a figure: a label, the scene-file keys it changes (`-D` key paths: another
+/// camera) and its own sample count, if it has one.
 pub struct View {
     pub label: &'static str,
-    pub overrides: &'static [&'static str],
+    pub defines: &'static [&'static str],
+    pub spp: Option<u32>,
 }
 
 pub struct Figure {
@@ -22,7 +25,7 @@ pub struct Figure {
     pub views: &'static [View],
 }
 
-const ONE: &[View] = &[View { label: "", overrides: &[] }];
+const ONE: &[View] = &[View { label: "", defines: &[], spp: None }];
 
 pub const FIGURES: &[Figure] = &[
     Figure {
@@ -45,9 +48,9 @@ pub const FIGURES: &[Figure] = &[
         path: "scenes/fig3.toml",
         text: include_str!("../scenes/fig3.toml"),
         views: &[
-            View { label: "near-normal", overrides: &[] },
-            View { label: "45°", overrides: &["camera.position=[0.0, 5.0, 5.0]"] },
-            View { label: "grazing", overrides: &["camera.position=[0.0, 0.9, 9.0]"] },
+            View { label: "near-normal", defines: &[], spp: None },
+            View { label: "45°", defines: &["camera.position=[0.0, 5.0, 5.0]"], spp: None },
+            View { label: "grazing", defines: &["camera.position=[0.0, 0.9, 9.0]"], spp: None },
         ],
     },
     Figure {
@@ -63,9 +66,9 @@ pub const FIGURES: &[Figure] = &[
         path: "scenes/fig6.toml",
         text: include_str!("../scenes/fig6.toml"),
         views: &[
-            View { label: "9 spp", overrides: &["render.spp=9"] },
-            View { label: "26 spp", overrides: &["render.spp=26"] },
-            View { label: "100 spp", overrides: &["render.spp=100"] },
+            View { label: "9 spp", defines: &[], spp: Some(9) },
+            View { label: "26 spp", defines: &[], spp: Some(26) },
+            View { label: "100 spp", defines: &[], spp: Some(100) },
         ],
     },
 ];
@@ -75,19 +78,20 @@ pub struct Reference {
     pub name: &'static str,
     pub path: &'static str,
     pub text: &'static str,
-    pub overrides: &'static [&'static str],
+    /// Scene-file keys the reference changes (`-D` key paths), recorded in references.toml.
+    pub defines: &'static [&'static str],
     pub width: u32,
     pub height: u32,
 }
 
 pub const REFERENCES: &[Reference] = &[
-    Reference { name: "fig1", path: FIGURES[0].path, text: FIGURES[0].text, overrides: &[], width: 64, height: 64 },
-    Reference { name: "fig2", path: FIGURES[1].path, text: FIGURES[1].text, overrides: &[], width: 96, height: 72 },
+    Reference { name: "fig1", path: FIGURES[0].path, text: FIGURES[0].text, defines: &[], width: 64, height: 64 },
+    Reference { name: "fig2", path: FIGURES[1].path, text: FIGURES[1].text, defines: &[], width: 96, height: 72 },
     Reference {
         name: "fig3-near-normal",
         path: FIGURES[2].path,
         text: FIGURES[2].text,
-        overrides: &[],
+        defines: &[],
         width: 48,
         height: 48,
     },
@@ -95,7 +99,7 @@ pub const REFERENCES: &[Reference] = &[
         name: "fig3-45",
         path: FIGURES[2].path,
         text: FIGURES[2].text,
-        overrides: FIGURES[2].views[1].overrides,
+        defines: FIGURES[2].views[1].defines,
         width: 48,
         height: 48,
     },
@@ -103,17 +107,17 @@ pub const REFERENCES: &[Reference] = &[
         name: "fig3-grazing",
         path: FIGURES[2].path,
         text: FIGURES[2].text,
-        overrides: FIGURES[2].views[2].overrides,
+        defines: FIGURES[2].views[2].defines,
         width: 48,
         height: 48,
     },
-    Reference { name: "fig4", path: FIGURES[3].path, text: FIGURES[3].text, overrides: &[], width: 96, height: 48 },
-    Reference { name: "fig6", path: FIGURES[4].path, text: FIGURES[4].text, overrides: &[], width: 64, height: 64 },
+    Reference { name: "fig4", path: FIGURES[3].path, text: FIGURES[3].text, defines: &[], width: 96, height: 48 },
+    Reference { name: "fig6", path: FIGURES[4].path, text: FIGURES[4].text, defines: &[], width: 64, height: 64 },
     Reference {
         name: "furnace",
         path: "scenes/test/furnace.toml",
         text: include_str!("../scenes/test/furnace.toml"),
-        overrides: &[],
+        defines: &[],
         width: 32,
         height: 32,
     },
@@ -121,39 +125,50 @@ pub const REFERENCES: &[Reference] = &[
         name: "direct",
         path: "scenes/test/direct.toml",
         text: include_str!("../scenes/test/direct.toml"),
-        overrides: &[],
+        defines: &[],
         width: 32,
         height: 32,
     },
 ];
 
-/// Loads a figure or reference scene with its overrides, then `extra` (e.g. film size, spp).
-pub fn load(path: &str, text: &str, overrides: &[&str], extra: &[String]) -> Result<Scene> {
-    let all = parse_overrides(overrides.iter().copied().chain(extra.iter().map(String::as_str)))?;
-    Scene::parse(text, Path::new(path), &all).with_context(|| format!("loading {path}"))
+/// Loads a figure or reference scene with its `defines`, then `overrides`' settings.
+pub fn load(path: &str, text: &str, defines: &[&str], overrides: Overrides) -> Result<Scene> {
+    let overrides = Overrides { defines: parse_defines(defines)?, ..overrides };
+    Scene::parse(text, Path::new(path), &overrides).with_context(|| format!("loading {path}"))
 }
 
 impl Reference {
     /// The scene at the reference's resolution, with `spp` and `seed`.
     pub fn scene(&self, spp: u32, seed: u64) -> Result<Scene> {
-        let extra = [
-            format!("film.width={}", self.width),
-            format!("film.height={}", self.height),
-            format!("render.spp={spp}"),
-            format!("render.seed={seed}"),
+        let overrides = Overrides {
+            width: Some(self.width),
+            height: Some(self.height),
+            spp: Some(spp),
+            seed: Some(seed),
             // Independent samples: the variance layer, and the z-tests against it, need each
             // pixel's sample variance to estimate its error, which stratified samples overstate.
-            "render.sampler=\"independent\"".to_string(),
-        ];
-        load(self.path, self.text, self.overrides, &extra)
+            sampler: Some(SamplerKind::Independent),
+            ..Overrides::default()
+        };
+        load(self.path, self.text, self.defines, overrides)
     }
+}
+
+/// One view as `render_figures` rendered it.
+pub struct MadeView {
+    pub label: &'static str,
+    /// The PNG's file name.
+    pub png: String,
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub seconds: f64,
 }
 
 /// What `render_figures` made of one figure.
 pub struct Made {
     pub figure: &'static Figure,
-    /// (view label, PNG file name, width, height, spp, seconds) per view.
-    pub views: Vec<(&'static str, String, u32, u32, u32, f64)>,
+    pub views: Vec<MadeView>,
     pub composed: String,
 }
 
@@ -168,16 +183,18 @@ pub fn render_figures(out: &Path, quick: bool, only: &[String]) -> Result<Vec<Ma
         let mut views = Vec::new();
         let mut images = Vec::new();
         for (k, view) in figure.views.iter().enumerate() {
-            let full = load(figure.path, figure.text, view.overrides, &[])?;
-            let mut extra = Vec::new();
+            let at_view = Overrides { spp: view.spp, ..Overrides::default() };
+            let mut scene = load(figure.path, figure.text, view.defines, at_view.clone())?;
             if quick {
-                extra.push(format!("film.width={}", (full.settings.width / 4).max(1)));
-                extra.push(format!("film.height={}", (full.settings.height / 4).max(1)));
-                if figure.name != "fig6" {
-                    extra.push(format!("render.spp={}", full.settings.spp.min(16)));
-                }
+                let full = scene.settings;
+                let quick = Overrides {
+                    width: Some((full.width / 4).max(1)),
+                    height: Some((full.height / 4).max(1)),
+                    spp: if figure.name == "fig6" { view.spp } else { Some(full.spp.min(16)) },
+                    ..at_view
+                };
+                scene = load(figure.path, figure.text, view.defines, quick)?;
             }
-            let scene = load(figure.path, figure.text, view.overrides, &extra)?;
             let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
             let stem =
                 if figure.views.len() == 1 { figure.name.to_string() } else { format!("{}-{}", figure.name, k + 1) };
@@ -185,11 +202,12 @@ pub fn render_figures(out: &Path, quick: bool, only: &[String]) -> Result<Vec<Ma
             crate::output::write_exr(&out.join(format!("{stem}.exr")), film, crate::output::Layers::default())?;
             let image = film.image();
             crate::output::write_png(&out.join(format!("{stem}.png")), &image, 0.0)?;
-            views.push((view.label, format!("{stem}.png"), film.width, film.height, film.spp, rendered.seconds));
+            let (width, height, spp, seconds) = (film.width, film.height, film.spp, rendered.seconds);
+            views.push(MadeView { label: view.label, png: format!("{stem}.png"), width, height, spp, seconds });
             images.push(image);
         }
         // A single view is its own composition.
-        let composed = if images.len() == 1 { views[0].1.clone() } else { format!("{}-composed.png", figure.name) };
+        let composed = if images.len() == 1 { views[0].png.clone() } else { format!("{}-composed.png", figure.name) };
         if images.len() > 1 {
             write_strip(&out.join(&composed), &images)?;
         }
@@ -226,7 +244,7 @@ fn write_index(path: &Path, made: &[Made], quick: bool) -> Result<()> {
             m.figure.name, m.figure.caption, m.figure.path, m.figure.name, m.composed
         );
         md += "| view | image | resolution | spp | seconds |\n|---|---|---|---|---|\n";
-        for (label, png, w, h, spp, s) in &m.views {
+        for MadeView { label, png, width: w, height: h, spp, seconds: s } in &m.views {
             md += &format!(
                 "| {} | [{png}]({png}) | {w}×{h} | {spp} | {s:.1} |\n",
                 if label.is_empty() { "—" } else { label }
@@ -258,7 +276,7 @@ pub fn update_references(dir: &Path, spp: u32, only: &[String]) -> Result<()> {
         crate::output::write_exr(&dir.join(format!("{}.exr", r.name)), &rendered.film, layers)?;
         let mut entry = toml::Table::new();
         entry.insert("scene".into(), r.path.into());
-        entry.insert("overrides".into(), toml::Value::Array(r.overrides.iter().map(|&o| o.into()).collect()));
+        entry.insert("overrides".into(), toml::Value::Array(r.defines.iter().map(|&o| o.into()).collect()));
         entry.insert("width".into(), (r.width as i64).into());
         entry.insert("height".into(), (r.height as i64).into());
         entry.insert("spp".into(), (spp as i64).into());

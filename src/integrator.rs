@@ -18,9 +18,6 @@ use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::Vec3;
 
-/// Interactions before Russian roulette may end a path, by default (pbrt-v4 uses the same depth).
-pub const RR_DEPTH: u32 = 3;
-
 /// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`,
 /// a² / (a² + b²), written as 1 / (1 + (b/a)²): the squares themselves overflow f32 for
 /// densities above ~1.8e19, which a sharp lobe (nu = nv = 1e20) or a small light reaches,

@@ -6,6 +6,7 @@ use glam::Vec3;
 use lobe::albedo::{direction_from_degrees, directional_albedo};
 use lobe::brdf::{AshikhminShirley, Material, Sampling};
 use lobe::plot::{LobePlot, plot_lobe};
+use lobe::sampler::SamplerKind;
 use lobe::scene::{self, Scene};
 use lobe::{output, render};
 use std::path::PathBuf;
@@ -272,15 +273,16 @@ fn seed_parser() -> impl clap::builder::TypedValueParser<Value = u64> {
 }
 
 fn render(args: RenderArgs) -> Result<()> {
-    let mut overrides = scene::parse_overrides(&args.define)?;
-    let flag = |key: &str, value: toml::Value| (key.split('.').map(str::to_owned).collect::<Vec<_>>(), value);
-    let int = |v: u32| toml::Value::Integer(v as i64);
-    overrides.extend(args.spp.map(|v| flag("render.spp", int(v))));
-    overrides.extend(args.width.map(|v| flag("film.width", int(v))));
-    overrides.extend(args.height.map(|v| flag("film.height", int(v))));
-    overrides.extend(args.max_bounces.map(|v| flag("render.max_bounces", int(v))));
-    overrides.extend(args.seed.map(|v| flag("render.seed", toml::Value::Integer(v as i64))));
-    overrides.extend(args.sampling.map(|v| flag("render.sampling", toml::Value::String(v))));
+    let overrides = scene::Overrides {
+        defines: scene::parse_defines(&args.define)?,
+        width: args.width,
+        height: args.height,
+        spp: args.spp,
+        max_bounces: args.max_bounces,
+        sampling: args.sampling.as_deref().map(|name| Sampling::from_name(name).expect("clap checked the name")),
+        seed: args.seed,
+        sampler: None,
+    };
     let time_limit = match args.time_limit {
         Some(t) if !(t > 0.0 && t.is_finite()) => bail!("--time-limit {t}: expected a positive number of seconds"),
         t => t.map(std::time::Duration::from_secs_f64),
@@ -331,46 +333,14 @@ fn render(args: RenderArgs) -> Result<()> {
     if let Some(png) = &args.png {
         output::write_png(png, &film.image(), args.exposure)?;
     }
-    let samples = film.width as f64 * film.height as f64 * film.spp as f64;
-    let stats = serde_json::json!({
-        "width": film.width,
-        "height": film.height,
-        "spp": film.spp,
-        "render_seconds": rendered.seconds,
-        "build_seconds": scene.accel.build_seconds,
-        "samples_per_second": samples / rendered.seconds,
-        "rays": film.rays,
-        "rays_per_second": film.rays as f64 / rendered.seconds,
-        "threads": rendered.threads,
-        "busy": rendered.busy,
-        "primitives": scene.accel.primitive_count(),
-        "triangles": scene.triangles,
-        "memory_bytes": scene.memory_bytes(),
-        "nonfinite_samples": film.nonfinite,
-    });
+    let stats = render::RenderStats::new(&scene, &rendered);
     if let Some(path) = &args.stats {
         output::write_atomically(path, |tmp| {
             std::fs::write(tmp, serde_json::to_string_pretty(&stats)? + "\n")
                 .with_context(|| format!("cannot write {}", path.display()))
         })?;
     }
-    eprintln!(
-        "{}×{} at {} spp in {:.2} s: {:.2} M samples/s, {:.2} Mrays/s; {} threads {:.1} % busy; BVH {:.3} s over {} primitives ({} triangles); {:.1} MiB; {} non-finite samples dropped; wrote {}",
-        film.width,
-        film.height,
-        film.spp,
-        rendered.seconds,
-        samples / rendered.seconds / 1e6,
-        film.rays as f64 / rendered.seconds / 1e6,
-        rendered.threads,
-        100.0 * rendered.busy,
-        scene.accel.build_seconds,
-        scene.accel.primitive_count(),
-        scene.triangles,
-        scene.memory_bytes() as f64 / (1 << 20) as f64,
-        film.nonfinite,
-        output.display()
-    );
+    eprintln!("{}; wrote {}", stats.summary(), output.display());
     match rendered.stopped {
         None => Ok(()),
         Some(render::Stop::TimeLimit) => {
@@ -626,7 +596,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Figures { out, quick, only } => {
             check_names(&only, lobe::figures::FIGURES.iter().map(|f| f.name))?;
             for m in lobe::figures::render_figures(&out, quick, &only)? {
-                let seconds: f64 = m.views.iter().map(|v| v.5).sum();
+                let seconds: f64 = m.views.iter().map(|v| v.seconds).sum();
                 eprintln!(
                     "{}: {} view(s) in {seconds:.1} s -> {}",
                     m.figure.name,
@@ -650,10 +620,11 @@ fn run(cli: Cli) -> Result<()> {
             std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
             output::check_writable(&out.join("converge.csv"))?;
             let reference_image = output::read_image(&reference)?;
-            let names: Vec<&str> = strategies.iter().map(String::as_str).collect();
-            let sampler_names: Vec<&str> = samplers.iter().map(String::as_str).collect();
+            let strategies: Vec<Sampling> = strategies.iter().filter_map(|s| Sampling::from_name(s)).collect();
+            let samplers: Vec<SamplerKind> = samplers.iter().filter_map(|s| SamplerKind::from_name(s)).collect();
+            let defines = scene::parse_defines(&define)?;
             let points =
-                lobe::converge::converge(&scene, &define, &reference_image, &names, &sampler_names, &spp, seed)?;
+                lobe::converge::converge(&scene, &defines, &reference_image, &strategies, &samplers, &spp, seed)?;
             lobe::converge::write_csv(&out.join("converge.csv"), &points)?;
             let title = format!("{} against {}", scene.display(), reference.display());
             lobe::converge::write_chart(&out.join("converge.png"), &out.join("converge.svg"), &title, &points)?;

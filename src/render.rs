@@ -45,6 +45,69 @@ pub struct Rendered {
     pub stopped: Option<Stop>,
 }
 
+/// What `lobe render` reports of a render: the fields of `--stats`, and its summary line.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RenderStats {
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub render_seconds: f64,
+    pub build_seconds: f64,
+    pub samples_per_second: f64,
+    pub rays: u64,
+    pub rays_per_second: f64,
+    pub threads: usize,
+    /// `Rendered::busy`.
+    pub busy: f64,
+    pub primitives: usize,
+    pub triangles: usize,
+    pub memory_bytes: usize,
+    pub nonfinite_samples: u64,
+}
+
+impl RenderStats {
+    pub fn new(scene: &Scene, rendered: &Rendered) -> Self {
+        let film = &rendered.film;
+        let samples = film.width as f64 * film.height as f64 * film.spp as f64;
+        RenderStats {
+            width: film.width,
+            height: film.height,
+            spp: film.spp,
+            render_seconds: rendered.seconds,
+            build_seconds: scene.accel.build_seconds,
+            samples_per_second: samples / rendered.seconds,
+            rays: film.rays,
+            rays_per_second: film.rays as f64 / rendered.seconds,
+            threads: rendered.threads,
+            busy: rendered.busy,
+            primitives: scene.accel.primitive_count(),
+            triangles: scene.triangles,
+            memory_bytes: scene.memory_bytes(),
+            nonfinite_samples: film.nonfinite,
+        }
+    }
+
+    /// The one line `lobe render` ends with (before naming what it wrote).
+    pub fn summary(&self) -> String {
+        format!(
+            "{}×{} at {} spp in {:.2} s: {:.2} M samples/s, {:.2} Mrays/s; {} threads {:.1} % busy; BVH {:.3} s over {} primitives ({} triangles); {:.1} MiB; {} non-finite samples dropped",
+            self.width,
+            self.height,
+            self.spp,
+            self.render_seconds,
+            self.samples_per_second / 1e6,
+            self.rays_per_second / 1e6,
+            self.threads,
+            100.0 * self.busy,
+            self.build_seconds,
+            self.primitives,
+            self.triangles,
+            self.memory_bytes as f64 / (1 << 20) as f64,
+            self.nonfinite_samples
+        )
+    }
+}
+
 /// The 16×16 tiles of a film, row by row: (x, y, width, height).
 pub(crate) fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
     let mut out = Vec::new();

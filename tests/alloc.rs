@@ -6,7 +6,7 @@
 use glam::Vec2;
 use lobe::integrator::trace;
 use lobe::sampler::{Sampler, SamplerKind};
-use lobe::scene::{Scene, parse_overrides};
+use lobe::scene::{Overrides, Scene, parse_defines};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
@@ -54,10 +54,10 @@ fn allocations_while_tracing(scene: &Scene, kind: SamplerKind) -> u64 {
 
 #[test]
 fn tracing_paths_allocates_nothing() {
-    let glossy = parse_overrides(lobe::bench::GLOSSY).unwrap();
+    let glossy = Overrides::defines(parse_defines(lobe::bench::GLOSSY).unwrap());
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let bunny = Scene::load(&root.join("scenes/bench/bunny.toml"), &glossy).unwrap();
-    let default = Scene::load(&root.join("scenes/default.toml"), &[]).unwrap();
+    let default = Scene::load(&root.join("scenes/default.toml"), &Overrides::default()).unwrap();
     for (name, scene) in [("bench bunny, glossy", &bunny), ("default", &default)] {
         for kind in [SamplerKind::Multijitter, SamplerKind::Sobol, SamplerKind::Independent] {
             assert_eq!(allocations_while_tracing(scene, kind), 0, "{name}, {kind:?}");

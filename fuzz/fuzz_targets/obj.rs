@@ -11,5 +11,5 @@ fuzz_target!(|data: &[u8]| {
     let (obj, mtl) = data.split_at(data.len() / 2);
     let _ = std::fs::write(dir.join("mesh.obj"), [b"mtllib mesh.mtl\n", obj].concat());
     let _ = std::fs::write(dir.join("mesh.mtl"), mtl);
-    let _ = lobe::scene::Scene::parse(SCENE, &dir.join("scene.toml"), &[]);
+    let _ = lobe::scene::Scene::parse(SCENE, &dir.join("scene.toml"), &lobe::scene::Overrides::default());
 });

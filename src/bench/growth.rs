@@ -3,7 +3,7 @@
 use super::Plan;
 use super::mesh::{BIG_BUMP, MESHES, write_missing_sphere};
 use super::rays::{PathRate, RayRate, path_trace, primary_rays, secondary_rays, trace_rays};
-use crate::scene::{Scene, parse_overrides};
+use crate::scene::{Overrides, Scene};
 use anyhow::{Context, Result};
 
 /// Segment counts of the bumpy spheres of the growth sweep: ~1k, 10k, 100k, 1M and 2M
@@ -33,7 +33,7 @@ pub struct GrowthPoint {
 pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> {
     let generated = plan.dir.join("generated");
     let spp = plan.spp.unwrap_or(GROWTH_SPP);
-    let spp_override = parse_overrides([format!("render.spp={spp}")])?;
+    let spp_override = Overrides { spp: Some(spp), ..Overrides::default() };
     let mut points = Vec::new();
     let measure = |name: String, scene: &Scene| -> Result<GrowthPoint> {
         let primary = primary_rays(scene, plan.rays_spp);
@@ -67,14 +67,8 @@ pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> 
     let bunny = plan.dir.join("bunny.toml");
     for side in GROWTH_SIDES {
         progress(&format!("growth: bunny at {side}²"));
-        let scene = Scene::load(
-            &bunny,
-            &parse_overrides([
-                format!("film.width={side}"),
-                format!("film.height={side}"),
-                format!("render.spp={spp}"),
-            ])?,
-        )?;
+        let size = Overrides { width: Some(side), height: Some(side), spp: Some(spp), ..Overrides::default() };
+        let scene = Scene::load(&bunny, &size)?;
         points.push(measure("bunny".into(), &scene)?);
     }
     Ok(points)

@@ -19,7 +19,7 @@ pub use split::{TracingSplit, tracing_split};
 
 use crate::accel::Vertices;
 use crate::geometry::Primitive;
-use crate::scene::{Scene, parse_overrides};
+use crate::scene::{Overrides, Scene, parse_defines};
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -116,10 +116,10 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             continue;
         }
         let path = plan.dir.join(file);
-        let mut base: Vec<String> = plan.spp.map(|n| format!("render.spp={n}")).into_iter().collect();
+        let base = Overrides { spp: plan.spp, ..Overrides::default() };
         progress(&format!("{name}: loading"));
         let start = Instant::now();
-        let scene = Scene::load(&path, &parse_overrides(&base)?)?;
+        let scene = Scene::load(&path, &base)?;
         let load_seconds = start.elapsed().as_secs_f64();
         let s = scene.settings;
         progress(&format!("{name}: BVH builds"));
@@ -147,14 +147,13 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             let target = if overrides.is_empty() {
                 &scene
             } else {
-                loaded = Scene::load(&path, &parse_overrides(base.iter().chain(&overrides))?)?;
+                loaded = Scene::load(&path, &Overrides { defines: parse_defines(&overrides)?, ..base.clone() })?;
                 &loaded
             };
             variants.push(Variant { name: variant, path: path_trace(target, plan.threads)?, overrides });
         }
         progress(&format!("{name}: thread scaling"));
-        base.push(format!("render.spp={}", plan.scaling_spp));
-        let small = Scene::load(&path, &parse_overrides(&base)?)?;
+        let small = Scene::load(&path, &Overrides { spp: Some(plan.scaling_spp), ..Overrides::default() })?;
         let (t1, tn) = scaling_runs(&small, plan.threads)?;
         let memory_bytes = scene.memory_bytes();
         let (bvh_nodes, packets) = scene.accel.layout();

@@ -94,7 +94,7 @@ mod tests {
     use super::*;
 
     use crate::render::{self, Options};
-    use crate::scene::parse_overrides;
+    use crate::scene::Overrides;
     use std::path::Path;
 
     /// The split's log holds every ray a render traces: as many as the render counts, shadow
@@ -103,7 +103,8 @@ mod tests {
     fn the_split_replays_every_ray_the_render_traces() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench/cornell.toml");
         let scene =
-            Scene::load(&path, &parse_overrides(["film.width=16", "film.height=16", "render.spp=2"]).unwrap()).unwrap();
+            Scene::load(&path, &Overrides { width: Some(16), height: Some(16), spp: Some(2), ..Overrides::default() })
+                .unwrap();
         let split = tracing_split(&scene, 1);
         let rendered = render::render(&scene, Options { threads: Some(1), ..Options::default() }, &|_| {}).unwrap();
         assert_eq!(split.rays as u64, rendered.film.rays);

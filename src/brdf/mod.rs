@@ -59,6 +59,11 @@ impl Sampling {
     pub fn names() -> impl Iterator<Item = &'static str> + Clone {
         Self::ALL.iter().map(|(n, _)| *n)
     }
+
+    /// The name scene files and the command line give it.
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|(_, s)| *s == self).map(|(n, _)| *n).expect("every strategy is named")
+    }
 }
 
 /// Which strategy drew a sample.

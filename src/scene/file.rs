@@ -62,15 +62,17 @@ pub struct RenderDesc {
 }
 
 impl Default for RenderDesc {
+    /// `Settings::default()`'s, as the file names them.
     fn default() -> Self {
+        let s = super::Settings::default();
         Self {
-            spp: 64,
-            max_bounces: 8,
-            rr_depth: crate::integrator::RR_DEPTH,
-            sampling: "mis".into(),
-            sampler: "multijitter".into(),
-            seed: 0,
-            clamp: None,
+            spp: s.spp,
+            max_bounces: s.max_bounces,
+            rr_depth: s.rr_depth,
+            sampling: s.sampling.name().into(),
+            sampler: s.sampler.name().into(),
+            seed: s.seed,
+            clamp: s.clamp,
         }
     }
 }

@@ -3,6 +3,9 @@
 
 pub mod file;
 mod obj;
+mod settings;
+
+pub use settings::{Define, Overrides, Settings, check_resolution, parse_define, parse_defines};
 
 use crate::accel::{Accel, Vertices};
 use crate::brdf::{AshikhminShirley, Lambert, Material, Sampling};
@@ -12,10 +15,6 @@ use anyhow::{Context, Result, anyhow, bail};
 use file::{CameraDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc, TangentDesc, TangentName};
 use glam::{DVec3, Vec2, Vec3};
 use std::path::{Path, PathBuf};
-
-/// Largest film accepted: 2¹⁶ on a side and 2²⁸ pixels (the film then needs ~13 GiB).
-const MAX_SIDE: u32 = 1 << 16;
-const MAX_PIXELS: u64 = 1 << 28;
 
 /// A pinhole camera; pixel (0, 0) is the top-left.
 #[derive(Clone, Copy, Debug)]
@@ -53,20 +52,6 @@ impl Camera {
         let y = (1.0 - 2.0 * film.y / height as f32) * self.tan_half_fov;
         (self.forward + x * self.right + y * self.up).normalize()
     }
-}
-
-/// Render settings, from `[film]` and `[render]`, overridable on the command line.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
-    pub width: u32,
-    pub height: u32,
-    pub spp: u32,
-    pub max_bounces: u32,
-    pub rr_depth: u32,
-    pub sampling: Sampling,
-    pub sampler: crate::sampler::SamplerKind,
-    pub seed: u64,
-    pub clamp: Option<f32>,
 }
 
 /// How the tangent u (which carries nu) is laid on a surface.
@@ -260,53 +245,10 @@ fn radiance(v: file::Rgb, key: &str) -> Result<Vec3> {
     Ok(v)
 }
 
-/// Parses each of `defs` with `parse_override`, stopping at the first that fails.
-pub fn parse_overrides<S: AsRef<str>>(defs: impl IntoIterator<Item = S>) -> Result<Vec<(Vec<String>, toml::Value)>> {
-    defs.into_iter().map(|d| parse_override(d.as_ref())).collect()
-}
-
-/// Parses `-D key=value`: a dotted key path and a TOML value (a bare word is a string).
-pub fn parse_override(s: &str) -> Result<(Vec<String>, toml::Value)> {
-    let (key, value) = s.split_once('=').ok_or_else(|| anyhow!("-D {s}: expected key=value, e.g. render.spp=16"))?;
-    let path: Vec<String> = key.trim().split('.').map(str::to_owned).collect();
-    if path.iter().any(String::is_empty) {
-        bail!("-D {s}: expected a dotted key such as materials.polished.nu");
-    }
-    let text = value.trim();
-    let value = toml::from_str::<toml::Table>(&format!("v = {text}"))
-        .map(|mut t| t.remove("v").unwrap_or(toml::Value::String(text.to_owned())))
-        .unwrap_or_else(|_| toml::Value::String(text.to_owned()));
-    Ok((path, value))
-}
-
-/// Applies `-D` overrides to a parsed scene table and reads the result as a scene file;
-/// `what` names the scene in the error.
-fn file_with_overrides(
-    mut table: toml::Table,
-    overrides: &[(Vec<String>, toml::Value)],
-    what: &str,
-) -> Result<SceneFile> {
-    for (key, value) in overrides {
-        apply_override(&mut table, key, value.clone())?;
-    }
-    table.try_into().map_err(|e| anyhow!("{what}: {e}"))
-}
-
-fn apply_override(table: &mut toml::Table, path: &[String], value: toml::Value) -> Result<()> {
-    let (last, parents) = path.split_last().expect("non-empty key path");
-    let mut t = table;
-    for key in parents {
-        let entry = t.entry(key.clone()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        t = entry.as_table_mut().ok_or_else(|| anyhow!("-D {}: {key} is not a table", path.join(".")))?;
-    }
-    t.insert(last.clone(), value);
-    Ok(())
-}
-
 impl Scene {
     /// Loads a scene file (TOML) or, for a path ending in `.obj`, a mesh with a default
-    /// camera and light. `overrides` are `-D` key paths applied to the file first.
-    pub fn load(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<Scene> {
+    /// camera and light, with `overrides` applied.
+    pub fn load(path: &Path, overrides: &Overrides) -> Result<Scene> {
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
             return obj::default_scene(path, overrides);
         }
@@ -316,19 +258,20 @@ impl Scene {
 
     /// Loads a scene from the TOML `text` of the file at `path` (which names it in errors
     /// and anchors relative mesh paths).
-    pub fn parse(text: &str, path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<Scene> {
-        let file: SceneFile = if overrides.is_empty() {
+    pub fn parse(text: &str, path: &Path, overrides: &Overrides) -> Result<Scene> {
+        let file: SceneFile = if overrides.defines.is_empty() {
             toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?
         } else {
             let table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-            file_with_overrides(table, overrides, &format!("{} (after -D overrides)", path.display()))?
+            settings::file_with_defines(table, &overrides.defines, &format!("{} (after -D overrides)", path.display()))?
         };
-        Self::from_file(file, path.parent().unwrap_or(Path::new("."))).with_context(|| format!("{}", path.display()))
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_file(file, dir, overrides).with_context(|| format!("{}", path.display()))
     }
 
-    fn from_file(file: SceneFile, dir: &Path) -> Result<Scene> {
+    fn from_file(file: SceneFile, dir: &Path, overrides: &Overrides) -> Result<Scene> {
         let (camera, origin) = camera(&file.camera)?;
-        let settings = settings(&file)?;
+        let settings = Settings::of(&file, overrides)?;
         let mut b = Builder::default();
         let mut names = std::collections::BTreeMap::new();
         for (name, desc) in &file.materials {
@@ -396,63 +339,6 @@ fn camera(c: &CameraDesc) -> Result<(Camera, DVec3)> {
     }
     let look_at = point(c.look_at, origin, f32::MAX, "camera.look_at")?;
     Ok((Camera::new(Vec3::ZERO, look_at, vec3(c.up, "camera.up")?, c.fov_y)?, origin))
-}
-
-fn settings(file: &SceneFile) -> Result<Settings> {
-    let (w, h) = (file.film.width, file.film.height);
-    check_resolution(w, h)?;
-    let r = &file.render;
-    if r.spp == 0 {
-        bail!("render.spp = 0: expected at least 1 sample per pixel");
-    }
-    if r.max_bounces == 0 {
-        bail!("render.max_bounces = 0: expected at least 1 (1 = direct lighting only)");
-    }
-    if let Some(c) = r.clamp {
-        positive(c, "render.clamp")?;
-    }
-    let sampling = Sampling::from_name(&r.sampling).ok_or_else(|| {
-        anyhow!(
-            "render.sampling = \"{}\": expected one of {}",
-            r.sampling,
-            Sampling::names().collect::<Vec<_>>().join(", ")
-        )
-    })?;
-    let sampler = crate::sampler::SamplerKind::from_name(&r.sampler).ok_or_else(|| {
-        anyhow!(
-            "render.sampler = \"{}\": expected one of {}",
-            r.sampler,
-            crate::sampler::SamplerKind::names().collect::<Vec<_>>().join(", ")
-        )
-    })?;
-    Ok(Settings {
-        width: w,
-        height: h,
-        spp: r.spp,
-        max_bounces: r.max_bounces,
-        rr_depth: r.rr_depth,
-        sampling,
-        sampler,
-        seed: r.seed,
-        clamp: r.clamp,
-    })
-}
-
-/// Refuses a film before anything is allocated for it.
-pub fn check_resolution(w: u32, h: u32) -> Result<()> {
-    if w == 0 || h == 0 {
-        bail!("film is {w}×{h}: expected a width and height of at least 1");
-    }
-    if w > MAX_SIDE || h > MAX_SIDE {
-        bail!("film is {w}×{h}: too large; expected at most {MAX_SIDE} pixels a side");
-    }
-    if w as u64 * h as u64 > MAX_PIXELS {
-        bail!(
-            "film is {w}×{h}: too large (the film alone would need {:.1} GiB); expected at most {MAX_SIDE} a side and {MAX_PIXELS} pixels",
-            (w as f64 * h as f64 * crate::film::BYTES_PER_PIXEL as f64) / (1u64 << 30) as f64
-        );
-    }
-    Ok(())
 }
 
 fn material(desc: &MaterialDesc) -> Result<Material> {

@@ -438,7 +438,7 @@ fn permute<T: Copy>(values: Vec<T>, order: &[u32]) -> Vec<T> {
 /// `lobe render model.obj`: the mesh framed by a camera on +z, slightly above, with a 35°
 /// field of view; one quad light of radiance 15 above and in front of it, facing it, as
 /// wide as the mesh's bounding sphere; an environment of 0.1.
-pub fn default_scene(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> Result<super::Scene> {
+pub fn default_scene(path: &Path, overrides: &super::Overrides) -> Result<super::Scene> {
     let models = read(path)?.models;
     // In f64: framing a mesh whose coordinates reach ~1e30 squares them, and an f32 overflow
     // there wrote NaN into the scene text.
@@ -472,6 +472,7 @@ pub fn default_scene(path: &Path, overrides: &[(Vec<String>, toml::Value)]) -> R
     let e2 = facing.cross(e1).normalize() * radius; // e1 × e2 points along `facing`
     let corner = light_center - 0.5 * (e1 + e2);
     let abs = std::fs::canonicalize(path).with_context(|| format!("cannot resolve {}", path.display()))?;
+    let super::Settings { width, height, .. } = super::Settings::default();
     let text = format!(
         r#"
 [camera]
@@ -479,8 +480,8 @@ position = [{:?}, {:?}, {:?}]
 look_at = [{:?}, {:?}, {:?}]
 fov_y = {fov}
 [film]
-width = 512
-height = 512
+width = {width}
+height = {height}
 [environment]
 radiance = 0.1
 [[shapes]]
@@ -512,12 +513,9 @@ radiance = 15.0
     );
     let table: toml::Table = toml::from_str(&text)
         .map_err(|e| anyhow!("{}: cannot frame the mesh in a default scene: {e}", path.display()))?;
-    let file = super::file_with_overrides(
-        table,
-        overrides,
-        &format!("{} (default scene after -D overrides)", path.display()),
-    )?;
-    super::Scene::from_file(file, Path::new(".")).with_context(|| format!("{}", path.display()))
+    let what = format!("{} (default scene after -D overrides)", path.display());
+    let file = super::settings::file_with_defines(table, &overrides.defines, &what)?;
+    super::Scene::from_file(file, Path::new("."), overrides).with_context(|| format!("{}", path.display()))
 }
 
 #[cfg(test)]

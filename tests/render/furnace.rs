@@ -160,12 +160,12 @@ fn stratified_samplers_are_unbiased_and_beat_independent_samples() {
     let text = furnace_scene("type = \"ashikhmin-shirley\"\nrs = 0.05\nrd = 0.8\nnu = 100.0\nnv = 100.0", "mis");
     let table = albedo_table(&scene(&text).materials[0]);
     let replica = |sampler: &str, seed: u64| {
-        let o = lobe::scene::parse_overrides([
-            format!("render.sampler=\"{sampler}\""),
-            format!("render.seed={seed}"),
-            "render.spp=64".into(),
-        ])
-        .unwrap();
+        let o = lobe::scene::Overrides {
+            sampler: lobe::sampler::SamplerKind::from_name(sampler),
+            seed: Some(seed),
+            spp: Some(64),
+            ..lobe::scene::Overrides::default()
+        };
         let s = lobe::scene::Scene::parse(&text, std::path::Path::new("furnace.toml"), &o).unwrap();
         let mean = render_film(&s, 2).mean();
         let (mut bias, mut se, mut n) = (0.0, 0.0, 0);

@@ -1,6 +1,7 @@
 //! Determinism and the loader's errors.
 
 use super::{render_film, scene, temp_dir};
+use lobe::brdf::Sampling;
 use lobe::scene::Scene;
 use std::path::Path;
 
@@ -56,7 +57,7 @@ fn one_thread_and_two_give_identical_images() {
 }
 
 fn error_of(text: &str) -> String {
-    match Scene::parse(text, Path::new("bad.toml"), &[]) {
+    match Scene::parse(text, Path::new("bad.toml"), &lobe::scene::Overrides::default()) {
         Ok(_) => panic!("accepted:\n{text}"),
         Err(e) => format!("{e:#}"),
     }
@@ -100,17 +101,13 @@ fn bad_scenes_are_refused_with_the_key_and_what_was_expected() {
 
 #[test]
 fn overrides_set_any_key() {
-    let o = [
-        lobe::scene::parse_override("render.spp=3").unwrap(),
-        lobe::scene::parse_override("materials.a.nu=77").unwrap(),
-    ];
-    let s = Scene::parse(SMALL, Path::new("x.toml"), &o).unwrap();
+    let o = lobe::scene::parse_defines(["render.spp=3", "materials.a.nu=77"]).unwrap();
+    let s = Scene::parse(SMALL, Path::new("x.toml"), &lobe::scene::Overrides::defines(o)).unwrap();
     assert_eq!(s.settings.spp, 3);
     let lobe::brdf::Material::AshikhminShirley(a) = s.materials[0] else { panic!() };
     assert_eq!(a.nu(), 77.0);
-    let e = Scene::parse(SMALL, Path::new("x.toml"), &[lobe::scene::parse_override("render.spp=many").unwrap()])
-        .err()
-        .unwrap();
+    let many = lobe::scene::Overrides::defines(lobe::scene::parse_defines(["render.spp=many"]).unwrap());
+    let e = Scene::parse(SMALL, Path::new("x.toml"), &many).err().unwrap();
     assert!(format!("{e:#}").contains("spp"), "{e:#}");
 }
 
@@ -125,7 +122,8 @@ fn mtl_materials_and_emitters_load() {
     )
     .unwrap();
     let text = SMALL.replacen("[materials.b]", "[[shapes]]\ntype = \"mesh\"\nfile = \"m.obj\"\n[materials.b]", 1);
-    let s = Scene::parse(&text, &dir.join("s.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let s = Scene::parse(&text, &dir.join("s.toml"), &lobe::scene::Overrides::default())
+        .unwrap_or_else(|e| panic!("{e:#}"));
     let shiny = s.materials.iter().find_map(|m| match m {
         lobe::brdf::Material::AshikhminShirley(a) if a.nu() == 20.0 => Some(*a),
         _ => None,
@@ -147,11 +145,11 @@ fn an_environment_map_matches_the_constant_it_equals() {
     let (w, h) = (32usize, 16usize);
     exr::prelude::write_rgb_file(dir.join("half.exr"), w, h, |_, _| (0.5f32, 0.5f32, 0.5f32)).unwrap();
     let base = SMALL.replace("radiance = 0.2", "radiance = 1.0");
-    let constant = Scene::parse(&base, &dir.join("a.toml"), &[]).unwrap();
+    let constant = Scene::parse(&base, &dir.join("a.toml"), &lobe::scene::Overrides::default()).unwrap();
     let mapped = Scene::parse(
         &base.replace("radiance = 1.0\n[materials.a]", "radiance = 2.0\nmap = \"half.exr\"\n[materials.a]"),
         &dir.join("b.toml"),
-        &[],
+        &lobe::scene::Overrides::default(),
     )
     .unwrap_or_else(|e| panic!("{e:#}"));
     let mean = |s: &Scene| {
@@ -176,7 +174,8 @@ fn a_constant_environment_takes_light_samples_only_under_the_lobe_strategy() {
     for (text, sampling, light_sampled) in
         [(SMALL, "mis", false), (SMALL, "cosine", false), (SMALL, "lobe", true), (&mapped[..], "mis", true)]
     {
-        let overrides = lobe::scene::parse_overrides([format!("render.sampling=\"{sampling}\"")]).unwrap();
+        let overrides =
+            lobe::scene::Overrides { sampling: Sampling::from_name(sampling), ..lobe::scene::Overrides::default() };
         let s = Scene::parse(text, &dir.join("s.toml"), &overrides).unwrap_or_else(|e| panic!("{e:#}"));
         assert_eq!(
             s.lights.pdf_environment(glam::Vec3::X) > 0.0,

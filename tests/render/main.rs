@@ -10,14 +10,15 @@ mod stability;
 
 use lobe::film::Film;
 use lobe::render::{Options, render};
-use lobe::scene::Scene;
+use lobe::sampler::SamplerKind;
+use lobe::scene::{Overrides, Scene};
 use std::path::Path;
 
 /// A test scene, with independent samples: the z-tests here estimate each pixel's error from
 /// its sample variance, which stratified (Sobol) samples overstate.
 pub fn scene(text: &str) -> Scene {
-    let independent = lobe::scene::parse_override("render.sampler=\"independent\"").unwrap();
-    Scene::parse(text, Path::new("test.toml"), &[independent]).unwrap_or_else(|e| panic!("{e:#}"))
+    let independent = Overrides { sampler: Some(SamplerKind::Independent), ..Overrides::default() };
+    Scene::parse(text, Path::new("test.toml"), &independent).unwrap_or_else(|e| panic!("{e:#}"))
 }
 
 /// An empty scratch directory for the files of test `name`.

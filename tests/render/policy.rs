@@ -60,7 +60,7 @@ radiance = 5.0
         )
     };
     let below = write(&dir, "below.toml", &scene_text(-1.0, "[0.0, 0.0, 6.0]"));
-    let film = render_film(&Scene::load(&below, &[]).unwrap(), 2);
+    let film = render_film(&Scene::load(&below, &lobe::scene::Overrides::default()).unwrap(), 2);
     assert!(film.mean().iter().all(|p| *p == glam::Vec3::ZERO), "light leaked through the floor");
     let above = write(
         &dir,
@@ -71,7 +71,10 @@ radiance = 5.0
         ),
     );
     let options = lobe::render::Options { threads: Some(2), aovs: true, ..Default::default() };
-    let film = lobe::render::render(&Scene::load(&above, &[]).unwrap(), options, &|_| ()).unwrap().film;
+    let film =
+        lobe::render::render(&Scene::load(&above, &lobe::scene::Overrides::default()).unwrap(), options, &|_| ())
+            .unwrap()
+            .film;
     let on_floor = film.depth().iter().filter(|d| **d > 0.0).count();
     let lit = film.mean().iter().zip(film.depth()).filter(|(p, d)| *d > 0.0 && p.x > 0.05).count();
     assert!(on_floor > 100 && lit == on_floor, "{lit} of {on_floor} floor pixels lit");
@@ -113,7 +116,8 @@ file = "uv.obj"
 material = "brushed"
 translate = [10.0, 0.0, 0.0]
 "#;
-    let s = Scene::parse(&text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let s = Scene::parse(&text, &dir.join("t.toml"), &lobe::scene::Overrides::default())
+        .unwrap_or_else(|e| panic!("{e:#}"));
     // Ray origins in the file's coordinates, taken to the camera-relative ones the scene is in.
     let shade_at = |o: glam::Vec3, d: glam::Vec3| {
         let o = o - s.origin.as_vec3();
@@ -136,7 +140,9 @@ translate = [10.0, 0.0, 0.0]
     let f = shade_at(Vec3::new(10.5, 0.5, 3.0), -Vec3::Z);
     assert!(close(f.u, Vec3::Y), "{f:?}");
     // The same sphere with an isotropic lobe gets a frame without consulting the tangent.
-    let iso = Scene::parse(&text.replace("nv = 100.0", "nv = 10.0"), &dir.join("t.toml"), &[]).unwrap();
+    let iso =
+        Scene::parse(&text.replace("nv = 100.0", "nv = 10.0"), &dir.join("t.toml"), &lobe::scene::Overrides::default())
+            .unwrap();
     let isect = iso.accel.intersect(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, f32::INFINITY).unwrap();
     let hit = iso.accel.hit(&isect, Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
     assert_eq!(iso.shade(&isect, hit, -Vec3::Z).frame, lobe::shading::Frame::from_normal(hit.ng));
@@ -171,7 +177,8 @@ file = "n.obj"
 material = "white"
 translate = [3.0, 0.0, 0.0]
 "#;
-    let s = Scene::parse(&text, &dir.join("t.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let s = Scene::parse(&text, &dir.join("t.toml"), &lobe::scene::Overrides::default())
+        .unwrap_or_else(|e| panic!("{e:#}"));
     for x0 in [0.0, 3.0] {
         // (0.9, 0.1) on the first triangle (vertices 2, 4, 1: (0,0), (1,0), (1,1)) has
         // barycentrics 0.1, 0.8, 0.1.

@@ -304,7 +304,8 @@ radiance = 10.0
         v(3.0, 0.0, 0.0),
         v(0.0, 0.0, 1.5)
     );
-    let s = lobe::scene::Scene::parse(&text, &dir.join("placed.toml"), &[]).unwrap_or_else(|e| panic!("{e:#}"));
+    let s = lobe::scene::Scene::parse(&text, &dir.join("placed.toml"), &lobe::scene::Overrides::default())
+        .unwrap_or_else(|e| panic!("{e:#}"));
     render_film(&s, 2)
 }
 
