@@ -44,13 +44,6 @@ pub struct PathSample {
     pub rays: u32,
 }
 
-fn reflectance(m: &crate::brdf::Material) -> Vec3 {
-    match m {
-        crate::brdf::Material::AshikhminShirley(a) => a.rs() + (Vec3::ONE - a.rs()) * a.rd(),
-        crate::brdf::Material::Lambert(l) => l.rd(),
-    }
-}
-
 /// What a path asks of the scene's geometry: its rays. A render asks the scene's BVH; the
 /// benchmark that splits a render's time into tracing and the rest (`bench::tracing_split`)
 /// also keeps every ray, to trace them again alone.
@@ -108,7 +101,7 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
         }
         let sp = scene.shade(&isect, hit, d);
         if depth == 0 {
-            (out.albedo, out.normal, out.depth) = (reflectance(sp.material), sp.frame.n, isect.t);
+            (out.albedo, out.normal, out.depth) = (sp.material.reflectance(), sp.frame.n, isect.t);
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
@@ -116,7 +109,7 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
             && ls.wi.dot(sp.ng) > 0.0
         {
             let wi = sp.frame.to_local(ls.wi);
-            let e = sp.material.eval(wo, wi, settings.sampling);
+            let e = sp.material.eval(wo, wi);
             if e.f != Vec3::ZERO {
                 out.rays += 1;
                 let (so, sd, tmax) = ls.shadow_ray(&hit);
@@ -126,7 +119,7 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
             }
         }
         // BRDF sample.
-        let Some(s) = sp.material.sample(wo, sampler.get2(), settings.sampling) else { break };
+        let Some(s) = sp.material.sample(wo, sampler.get2()) else { break };
         let wi = sp.frame.to_world(s.wi);
         if wi.dot(sp.ng) <= 0.0 {
             break;

@@ -64,10 +64,6 @@ pub struct ShadingPoint<'a> {
     pub material: &'a Material,
 }
 
-fn needs_tangent(m: &Material) -> bool {
-    matches!(m, Material::AshikhminShirley(a) if a.nu() != a.nv())
-}
-
 impl Scene {
     /// Shades the hit `isect` (at `hit`) of a ray travelling along `d`.
     // Inlined into the path loop (integrator.rs says why).
@@ -95,7 +91,7 @@ impl Scene {
         if ns.dot(d) >= 0.0 {
             ns = ng;
         }
-        let frame = if needs_tangent(material) {
+        let frame = if material.needs_tangent() {
             let tangent = match shape.tangent {
                 TangentRule::Around(axis) => axis.cross(ns),
                 TangentRule::Along(dir) => dir,

@@ -28,6 +28,9 @@ pub struct AshikhminShirley {
     diffuse: Vec3,
     /// 1 in every real material; 0 only in the mutant of [`Self::mutant_without_fresnel`].
     fresnel: f32,
+    /// How `sample` draws directions (and so what `eval`'s pdf is): the scene's strategy,
+    /// set when it loads (`Self::with_sampling`); `Sampling::Mis` from `new`.
+    sampling: Sampling,
 }
 
 impl AshikhminShirley {
@@ -48,6 +51,7 @@ impl AshikhminShirley {
             sqrt_nv1: (nv + 1.0).sqrt(),
             diffuse: 28.0 / (23.0 * PI) * rd * (Vec3::ONE - rs),
             fresnel: 1.0,
+            sampling: Sampling::Mis,
         })
     }
 
@@ -56,6 +60,15 @@ impl AshikhminShirley {
     #[doc(hidden)]
     pub fn mutant_without_fresnel(self) -> Self {
         Self { fresnel: 0.0, ..self }
+    }
+
+    /// This material drawing its samples with `sampling`.
+    pub fn with_sampling(self, sampling: Sampling) -> Self {
+        Self { sampling, ..self }
+    }
+
+    pub fn sampling(&self) -> Sampling {
+        self.sampling
     }
 
     pub fn rs(&self) -> Vec3 {
@@ -179,7 +192,7 @@ impl AshikhminShirley {
         self.lobe_pdf_at(hv.h, hv.k_dot_h)
     }
 
-    /// The probability w of drawing from the specular lobe under `sampling`, for
+    /// The probability w of drawing from the specular lobe under the material's strategy, for
     /// `cos θo = n·wo`. A metal (Rd = 0) always samples the lobe, except under `MisHalf`.
     ///
     /// - `MisFresnel`: the lobe's share of an estimate of the reflected energy, the specular
@@ -192,38 +205,38 @@ impl AshikhminShirley {
     ///
     /// RGB values are summed. `Mis` is `MisAlbedo`, the best of the three on the figure
     /// scenes (docs/accuracy.md).
-    pub fn lobe_probability(&self, cos_o: f32, sampling: Sampling) -> f32 {
-        let diffuse_share = |falloff: f32| {
+    pub fn lobe_probability(&self, cos_o: f32) -> f32 {
+        let specular_share = |falloff: f32| {
             let specular = schlick_fresnel(self.rs, 1.0 - cos_o).element_sum();
             let diffuse = ((Vec3::ONE - self.rs) * self.rd).element_sum() * falloff;
             specular / (specular + diffuse)
         };
-        match sampling {
+        match self.sampling {
             Sampling::Lobe => 1.0,
             Sampling::Cosine => 0.0,
             Sampling::MisHalf => 0.5,
             _ if self.diffuse == Vec3::ZERO => 1.0,
-            Sampling::MisFresnel => diffuse_share(1.0),
-            Sampling::Mis | Sampling::MisAlbedo => diffuse_share(diffuse_falloff(cos_o)),
+            Sampling::MisFresnel => specular_share(1.0),
+            Sampling::Mis | Sampling::MisAlbedo => specular_share(diffuse_falloff(cos_o)),
         }
     }
 
-    pub fn eval(&self, wo: Vec3, wi: Vec3, sampling: Sampling) -> BrdfEval {
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> BrdfEval {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return BrdfEval::ZERO;
         }
-        self.eval_half(wo, wi, HalfVector::new(wo, wi), sampling)
+        self.eval_half(wo, wi, HalfVector::new(wo, wi))
     }
 
     /// `eval` with the half vector given, for wo, wi above the surface.
-    fn eval_half(&self, wo: Vec3, wi: Vec3, hv: HalfVector, sampling: Sampling) -> BrdfEval {
+    fn eval_half(&self, wo: Vec3, wi: Vec3, hv: HalfVector) -> BrdfEval {
         let lobe_pdf = self.lobe_pdf_at(hv.h, hv.k_dot_h);
         // rho_s = F p(k2) / max(n·k1, n·k2): eq. 2 with eq. 8 factored out.
         let mut f = schlick_fresnel(self.rs, self.fresnel * hv.one_minus_k_dot_h) * (lobe_pdf / wo.z.max(wi.z));
         if self.diffuse != Vec3::ZERO {
             f += self.rho_d(wo, wi);
         }
-        let w = self.lobe_probability(wo.z, sampling);
+        let w = self.lobe_probability(wo.z);
         let mut pdf = 0.0;
         if w > 0.0 {
             pdf += w * lobe_pdf;
@@ -239,11 +252,11 @@ impl AshikhminShirley {
     /// number for both: with a number of its own for the pick, each strategy got a random
     /// subset of a pixel's stratified points, no longer stratified (figure 3's dielectric: 1.5–1.7×
     /// the error at 64 spp, docs/accuracy.md).
-    pub fn sample(&self, wo: Vec3, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
+    pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BrdfSample> {
         if wo.z <= 0.0 {
             return None;
         }
-        let w = self.lobe_probability(wo.z, sampling);
+        let w = self.lobe_probability(wo.z);
         let rescaled = |x: f32| Vec2::new(x.min(ONE_MINUS_EPSILON), u.y);
         let (wi, h, lobe) = if u.x < w {
             let h = self.sample_half_vector(rescaled(u.x / w));
@@ -262,7 +275,7 @@ impl AshikhminShirley {
         if let Some(h) = h {
             hv.h = h;
         }
-        let BrdfEval { f, pdf } = self.eval_half(wo, wi, hv, sampling);
+        let BrdfEval { f, pdf } = self.eval_half(wo, wi, hv);
         (pdf > 0.0).then_some(BrdfSample { wi, f, pdf, lobe })
     }
 }
@@ -360,15 +373,15 @@ mod tests {
     fn metals_sample_only_the_lobe_and_mixtures_both() {
         let dielectric = AshikhminShirley::new(Vec3::splat(0.05), Vec3::splat(0.8), 400.0, 400.0).unwrap();
         for sampling in [Sampling::Mis, Sampling::MisFresnel, Sampling::MisAlbedo] {
-            let w = dielectric.lobe_probability(1.0, sampling);
+            let w = dielectric.with_sampling(sampling).lobe_probability(1.0);
             assert!(w > 0.0 && w < 1.0, "{w}");
-            assert!(dielectric.lobe_probability(0.05, sampling) > w, "Fresnel raises w toward grazing");
-            assert_eq!(metal(10.0, 10.0).lobe_probability(0.3, sampling), 1.0);
+            assert!(dielectric.with_sampling(sampling).lobe_probability(0.05) > w, "Fresnel raises w toward grazing");
+            assert_eq!(metal(10.0, 10.0).with_sampling(sampling).lobe_probability(0.3), 1.0);
         }
         assert!(
-            dielectric.lobe_probability(0.05, Sampling::MisAlbedo)
-                > dielectric.lobe_probability(0.05, Sampling::MisFresnel)
+            dielectric.with_sampling(Sampling::MisAlbedo).lobe_probability(0.05)
+                > dielectric.with_sampling(Sampling::MisFresnel).lobe_probability(0.05)
         );
-        assert_eq!(metal(10.0, 10.0).lobe_probability(0.3, Sampling::MisHalf), 0.5);
+        assert_eq!(metal(10.0, 10.0).with_sampling(Sampling::MisHalf).lobe_probability(0.3), 0.5);
     }
 }

@@ -108,6 +108,30 @@ pub enum Material {
 }
 
 impl Material {
+    /// This material drawing its samples with `sampling`, where it has a choice (Lambert has
+    /// one strategy).
+    pub fn with_sampling(self, sampling: Sampling) -> Self {
+        match self {
+            Material::AshikhminShirley(m) => Material::AshikhminShirley(m.with_sampling(sampling)),
+            Material::Lambert(_) => self,
+        }
+    }
+
+    /// Its reflectance at normal incidence, Rs + (1 − Rs) Rd for Ashikhmin–Shirley (the
+    /// `albedo` layer's value).
+    pub fn reflectance(&self) -> Vec3 {
+        match self {
+            Material::AshikhminShirley(a) => a.rs() + (Vec3::ONE - a.rs()) * a.rd(),
+            Material::Lambert(l) => l.rd(),
+        }
+    }
+
+    /// Whether shading must lay its frame along the surface's tangent: only an anisotropic
+    /// lobe (nu ≠ nv) tells u from v; every other material takes any frame around the normal.
+    pub fn needs_tangent(&self) -> bool {
+        matches!(self, Material::AshikhminShirley(a) if a.nu() != a.nv())
+    }
+
     /// The BRDF value (no cosine).
     pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
         match self {
@@ -117,14 +141,14 @@ impl Material {
     }
 
     /// The density with which `sample` draws `wi`, given `wo`.
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, sampling: Sampling) -> f32 {
-        self.eval(wo, wi, sampling).pdf
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        self.eval(wo, wi).pdf
     }
 
     /// `f` and `pdf` at once.
-    pub fn eval(&self, wo: Vec3, wi: Vec3, sampling: Sampling) -> BrdfEval {
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> BrdfEval {
         match self {
-            Material::AshikhminShirley(m) => m.eval(wo, wi, sampling),
+            Material::AshikhminShirley(m) => m.eval(wo, wi),
             Material::Lambert(m) => m.eval(wo, wi),
         }
     }
@@ -134,9 +158,9 @@ impl Material {
     /// energy (below the horizon: the model's main loss).
     // Inlined into the path loop (integrator.rs says why).
     #[inline(always)]
-    pub fn sample(&self, wo: Vec3, u: Vec2, sampling: Sampling) -> Option<BrdfSample> {
+    pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BrdfSample> {
         match self {
-            Material::AshikhminShirley(m) => m.sample(wo, u, sampling),
+            Material::AshikhminShirley(m) => m.sample(wo, u),
             Material::Lambert(m) => m.sample(wo, u),
         }
     }

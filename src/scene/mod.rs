@@ -176,7 +176,8 @@ impl Builder {
             origin,
             camera,
             settings,
-            materials: self.materials,
+            // Every material draws with the scene's strategy.
+            materials: self.materials.into_iter().map(|m| m.with_sampling(settings.sampling)).collect(),
             shapes: self.shapes,
             meshes: self.meshes,
             accel,

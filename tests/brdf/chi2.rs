@@ -137,7 +137,11 @@ fn direction_p_value(seed: u64, sample: impl Fn(Vec2) -> Option<Vec3>, pdf: impl
 
 fn material_p_value(seed: u64, m: Material, theta_o: f64, sampling: Sampling) -> f64 {
     let wo = view(theta_o, 30.0);
-    direction_p_value(seed, |u| m.sample(wo, u, sampling).map(|s| s.wi), |wi| m.pdf(wo, wi, sampling))
+    direction_p_value(
+        seed,
+        |u| m.with_sampling(sampling).sample(wo, u).map(|s| s.wi),
+        |wi| m.with_sampling(sampling).pdf(wo, wi),
+    )
 }
 
 /// Half vectors on the lobe-scaled plane, a window of ±4 in both coordinates.

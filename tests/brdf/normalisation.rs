@@ -133,8 +133,9 @@ fn the_sampler_loses_exactly_the_horizon_loss() {
     for (nu, nv, theta, phi) in [(1.0, 1.0, 0.0, 0.0), (10.0, 100.0, 60.0, 0.0), (100.0, 10.0, 85.0, 30.0)] {
         let m = Material::AshikhminShirley(params(nu, nv));
         let wo = view(theta, phi);
-        let lost =
-            (0..N).filter(|_| m.sample(wo, Vec2::new(rng.random(), rng.random()), Sampling::Lobe).is_none()).count();
+        let lost = (0..N)
+            .filter(|_| m.with_sampling(Sampling::Lobe).sample(wo, Vec2::new(rng.random(), rng.random())).is_none())
+            .count();
         let loss = horizon_loss(nu, nv, theta, phi);
         let sigma = (loss * (1.0 - loss) / N as f64).sqrt();
         let fraction = lost as f64 / N as f64;

@@ -80,7 +80,8 @@ fn lobes_narrower_than_f32_directions_sample_as_mirrors() {
             let mut sum = 0.0f64;
             for _ in 0..4096 {
                 let s = m
-                    .sample(wo, Vec2::new(rng.random(), rng.random()), Sampling::Lobe)
+                    .with_sampling(Sampling::Lobe)
+                    .sample(wo, Vec2::new(rng.random(), rng.random()))
                     .unwrap_or_else(|| panic!("E = {n}, θo = {theta}: sample dropped"));
                 assert!(s.pdf > 0.0 && s.weight().is_finite(), "{s:?}");
                 sum += s.weight().x as f64;

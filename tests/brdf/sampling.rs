@@ -28,14 +28,14 @@ fn samples_agree_with_f_and_pdf() {
             let mut drawn = [0usize; 2];
             for _ in 0..100_000 {
                 let wo = super::uniform_hemisphere(&mut rng);
-                let Some(s) = m.sample(wo, Vec2::new(rng.random(), rng.random()), sampling) else {
+                let Some(s) = m.with_sampling(sampling).sample(wo, Vec2::new(rng.random(), rng.random())) else {
                     continue;
                 };
-                let e = m.eval(wo, s.wi, sampling);
+                let e = m.with_sampling(sampling).eval(wo, s.wi);
                 let tol = 1e-5 + 8.0 * e_max.sqrt() * f32::EPSILON / (0.5 * (wo + s.wi).length());
                 let close = |a: f32, b: f32| (a - b).abs() <= tol * a.abs().max(b.abs());
                 assert!((s.f - e.f).abs().max_element() <= tol * e.f.max_element(), "{s:?} vs {e:?}");
-                assert!(close(s.pdf, e.pdf) && close(s.pdf, m.pdf(wo, s.wi, sampling)), "{s:?} vs {e:?}");
+                assert!(close(s.pdf, e.pdf) && close(s.pdf, m.with_sampling(sampling).pdf(wo, s.wi)), "{s:?} vs {e:?}");
                 assert!((s.f - m.f(wo, s.wi)).abs().max_element() <= tol * e.f.max_element());
                 assert_eq!(s.weight(), s.f * (s.wi.z / s.pdf));
                 assert!((s.wi.length() - 1.0).abs() < 1e-5 && s.wi.z > 0.0);
@@ -101,7 +101,8 @@ fn mean_weight(m: &Material, wo: Vec3, sampling: Sampling, seed: u64) -> (DVec3,
     let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
     for _ in 0..N {
         let w = m
-            .sample(wo, Vec2::new(rng.random(), rng.random()), sampling)
+            .with_sampling(sampling)
+            .sample(wo, Vec2::new(rng.random(), rng.random()))
             .map_or(DVec3::ZERO, |s| s.weight().as_dvec3());
         sum += w;
         sum2 += w * w;
@@ -134,7 +135,7 @@ fn nothing_is_ever_non_finite() {
                             for pi in azimuths {
                                 let wi = dir(ci, pi);
                                 for sampling in STRATEGIES {
-                                    let e = m.eval(wo, wi, sampling);
+                                    let e = m.with_sampling(sampling).eval(wo, wi);
                                     assert!(e.f.is_finite() && e.f.cmpge(Vec3::ZERO).all(), "{m:?} {wo} {wi}: {e:?}");
                                     assert!(e.pdf.is_finite() && e.pdf >= 0.0, "{m:?} {wo} {wi}: {e:?}");
                                 }
@@ -143,7 +144,7 @@ fn nothing_is_ever_non_finite() {
                         for u0 in xis {
                             for u1 in xis {
                                 for sampling in STRATEGIES {
-                                    if let Some(s) = m.sample(wo, Vec2::new(u0, u1), sampling) {
+                                    if let Some(s) = m.with_sampling(sampling).sample(wo, Vec2::new(u0, u1)) {
                                         assert!(s.pdf.is_finite() && s.pdf > 0.0, "{s:?}");
                                         assert!(s.weight().is_finite(), "{m:?} wo={wo}: {s:?}");
                                         checked += 1;
@@ -178,7 +179,7 @@ fn stratified_numbers_stay_stratified_through_the_mixture() {
             let mut estimate = 0.0;
             for k in 0..256 {
                 let mut sampler = Sampler::new(kind, 9, pixel, k, 256);
-                if let Some(s) = m.sample(wo, sampler.get2(), Sampling::MisHalf) {
+                if let Some(s) = m.with_sampling(Sampling::MisHalf).sample(wo, sampler.get2()) {
                     estimate += s.weight().x as f64 / 256.0;
                 }
             }
