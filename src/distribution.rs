@@ -1,6 +1,28 @@
 //! Piecewise-constant distributions for importance sampling (lights by power, environment
 //! texels by radiance), each sampler beside its pdf.
 
+/// The bin a number fell in, and where in it, in [0, 1): what `sample_discrete` returns, the
+/// position being a fresh uniform number for whatever the bin's choice leads to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bin {
+    pub index: usize,
+    pub u: f32,
+}
+
+/// A point of [0, 1) drawn by `Distribution1D::sample_continuous`, and its bin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point1 {
+    pub x: f32,
+    pub bin: usize,
+}
+
+/// A point of the unit square drawn by `Distribution2D::sample`, with its density.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointSample {
+    pub p: glam::Vec2,
+    pub pdf: f32,
+}
+
 /// A piecewise-constant density on [0, 1) with `n` equal bins.
 #[derive(Clone, Debug)]
 pub struct Distribution1D {
@@ -43,13 +65,13 @@ impl Distribution1D {
         self.func.is_empty()
     }
 
-    /// The bin holding `u` and `u`'s position within it, in [0, 1).
-    pub fn sample_discrete(&self, u: f32) -> (usize, f32) {
+    /// The bin holding `u` and `u`'s position within it.
+    pub fn sample_discrete(&self, u: f32) -> Bin {
         let i = self.cdf.partition_point(|&c| c <= u).saturating_sub(1).min(self.len() - 1);
         let width = self.cdf[i + 1] - self.cdf[i];
         let remapped =
             if width > 0.0 { ((u - self.cdf[i]) / width).clamp(0.0, crate::sampling::ONE_MINUS_EPSILON) } else { 0.5 };
-        (i, remapped)
+        Bin { index: i, u: remapped }
     }
 
     /// The probability of bin `i`.
@@ -58,9 +80,9 @@ impl Distribution1D {
     }
 
     /// A point of [0, 1) with density `pdf`, and its bin.
-    pub fn sample_continuous(&self, u: f32) -> (f32, usize) {
-        let (i, t) = self.sample_discrete(u);
-        ((i as f32 + t) / self.len() as f32, i)
+    pub fn sample_continuous(&self, u: f32) -> Point1 {
+        let Bin { index, u } = self.sample_discrete(u);
+        Point1 { x: (index as f32 + u) / self.len() as f32, bin: index }
     }
 
     /// The density of `sample_continuous` at a point in bin `i`.
@@ -85,10 +107,10 @@ impl Distribution2D {
     }
 
     /// A point (x, y) of the unit square and its density.
-    pub fn sample(&self, u: glam::Vec2) -> (glam::Vec2, f32) {
-        let (y, row) = self.marginal.sample_continuous(u.y);
-        let (x, col) = self.rows[row].sample_continuous(u.x);
-        (glam::Vec2::new(x, y), self.marginal.pdf(row) * self.rows[row].pdf(col))
+    pub fn sample(&self, u: glam::Vec2) -> PointSample {
+        let Point1 { x: y, bin: row } = self.marginal.sample_continuous(u.y);
+        let Point1 { x, bin: col } = self.rows[row].sample_continuous(u.x);
+        PointSample { p: glam::Vec2::new(x, y), pdf: self.marginal.pdf(row) * self.rows[row].pdf(col) }
     }
 
     pub fn pdf(&self, p: glam::Vec2) -> f32 {
@@ -107,10 +129,10 @@ mod tests {
     fn discrete_probabilities_follow_the_weights_and_samples_invert_the_cdf() {
         let d = Distribution1D::new(vec![1.0, 0.0, 3.0]);
         assert!((d.discrete_pdf(0) - 0.25).abs() < 1e-6 && d.discrete_pdf(1) == 0.0);
-        assert_eq!(d.sample_discrete(0.1).0, 0);
-        assert_eq!(d.sample_discrete(0.3).0, 2);
-        assert_eq!(d.sample_discrete(1.0 - f32::EPSILON).0, 2);
-        let (x, i) = d.sample_continuous(0.625);
+        assert_eq!(d.sample_discrete(0.1).index, 0);
+        assert_eq!(d.sample_discrete(0.3).index, 2);
+        assert_eq!(d.sample_discrete(1.0 - f32::EPSILON).index, 2);
+        let Point1 { x, bin: i } = d.sample_continuous(0.625);
         assert_eq!(i, 2);
         assert!((x - (2.0 + 0.5) / 3.0).abs() < 1e-6);
         assert!((d.pdf(2) - 2.25).abs() < 1e-6);
@@ -127,7 +149,7 @@ mod tests {
             }
         }
         assert!((total - 1.0).abs() < 1e-5);
-        let (p, pdf) = d.sample(glam::Vec2::new(0.3, 0.8));
+        let PointSample { p, pdf } = d.sample(glam::Vec2::new(0.3, 0.8));
         assert!((pdf - d.pdf(p)).abs() < 1e-5 && pdf > 0.0);
     }
 }

@@ -84,10 +84,10 @@ impl Primitive {
 
     /// The ray parameter of the first intersection in (tmin, tmax), or infinity.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, tmin: f32, tmax: f32) -> f32 {
+    pub fn intersect(&self, ray: &TestRay, tmin: f32, tmax: f32) -> f32 {
         let (o, d) = (Vec3::from(ray.o), Vec3::from(ray.d));
         let t = match *self {
-            Primitive::Triangle(v) => intersect_triangle(v, ray, &Shear::new(ray)).map_or(f32::INFINITY, |(t, _)| t),
+            Primitive::Triangle(v) => intersect_triangle(v, ray, &Shear::new(ray)).map_or(f32::INFINITY, |h| h.t),
             Primitive::Sphere { center, radius } => intersect_sphere(center, radius, o, d, tmin, tmax),
             Primitive::Cylinder { base, axis, height, radius } => {
                 intersect_cylinder(base, axis, height, radius, o, d, tmin, tmax)
@@ -103,8 +103,8 @@ impl Primitive {
     pub fn hit(&self, o: Vec3, d: Vec3, t: f32) -> Hit {
         match *self {
             Primitive::Triangle(v) => {
-                let ray = Ray::new(o, d);
-                triangle_hit(v, intersect_triangle(v, &ray, &Shear::new(&ray)).map_or(Vec2::ZERO, |(_, b)| b))
+                let ray = TestRay::new(o, d);
+                triangle_hit(v, intersect_triangle(v, &ray, &Shear::new(&ray)).map_or(Vec2::ZERO, |h| h.b))
             }
             Primitive::Sphere { center, radius } => {
                 let n = (o + t * d - center).normalize();
@@ -168,21 +168,30 @@ pub(crate) fn quad_normal_and_offset([corner, edge1, edge2]: [Vec3; 3]) -> (Vec3
     (edge1.cross(edge2).normalize(), OFFSET_SCALE * magnitude)
 }
 
-/// A ray, as the intersection tests take it.
+/// A ray to trace: the points o + t·d for t in (0, tmax), d a unit vector. What lights make
+/// for shadow rays and the bench's batches hold; `Accel` takes its parts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    pub o: Vec3,
+    pub d: Vec3,
+    pub tmax: f32,
+}
+
+/// A ray as the intersection tests take it, its extent given to each test apart.
 ///
 /// Its vectors are 16-byte `Vec3A`s: with 12-byte `Vec3`s the ray was copied in 8- and 4-byte
 /// pieces and read back as 16-byte vectors, a load the store buffer cannot forward, and those
 /// stalls were the hottest instructions of `Accel::intersect` (docs/performance.md).
 #[derive(Clone, Copy, Debug)]
-pub struct Ray {
+pub struct TestRay {
     pub o: Vec3A,
     pub d: Vec3A,
 }
 
-impl Ray {
+impl TestRay {
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> Self {
-        Ray { o: o.into(), d: d.into() }
+        TestRay { o: o.into(), d: d.into() }
     }
 }
 
@@ -201,7 +210,7 @@ pub struct Shear {
 
 impl Shear {
     #[inline]
-    pub fn new(ray: &Ray) -> Self {
+    pub fn new(ray: &TestRay) -> Self {
         // (kx, ky, kz) from a table by kz and the sign of d[kz] (kx and ky swapped when it is
         // negative, to keep the winding): no modulo, swap or branch on the sign, and the
         // direction's components read from an array (1.6 % of a bunny render's instructions).
@@ -217,12 +226,19 @@ impl Shear {
     }
 }
 
+/// Where a ray meets a triangle: its t and the barycentrics (b1, b2) of v1 and v2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    pub t: f32,
+    pub b: Vec2,
+}
+
 /// Watertight ray–triangle intersection (Woop, Benthin, Wald, JCGT 2013): rays through a
 /// shared edge or vertex hit at least one of the triangles sharing it. Returns t and the
 /// barycentrics (b1, b2) of v1 and v2. Edge functions that land exactly on 0 are redone in
 /// f64, as the paper prescribes.
 #[inline]
-pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray, shear: &Shear) -> Option<(f32, Vec2)> {
+pub fn intersect_triangle(v: [Vec3; 3], ray: &TestRay, shear: &Shear) -> Option<TriangleHit> {
     // One monomorphised copy per permutation, so every axis index below is a constant.
     match shear.axes {
         [1, 2, 0] => woop::<1, 2, 0>(v, ray, shear),
@@ -237,9 +253,9 @@ pub fn intersect_triangle(v: [Vec3; 3], ray: &Ray, shear: &Shear) -> Option<(f32
 #[inline(always)]
 fn woop<const KX: usize, const KY: usize, const KZ: usize>(
     v: [Vec3; 3],
-    ray: &Ray,
+    ray: &TestRay,
     shear: &Shear,
-) -> Option<(f32, Vec2)> {
+) -> Option<TriangleHit> {
     let (sx, sy, sz) = (shear.s.x, shear.s.y, shear.s.z);
     let o = Vec3::from(ray.o);
     let rel = |p: Vec3| {
@@ -261,11 +277,11 @@ fn woop<const KX: usize, const KY: usize, const KZ: usize>(
     }
     let t_scaled = e0 * a.z + e1 * b.z + e2 * c.z;
     let t = t_scaled / det;
-    (t > 0.0 && t.is_finite()).then(|| (t, Vec2::new(e1 / det, e2 / det)))
+    (t > 0.0 && t.is_finite()).then(|| TriangleHit { t, b: Vec2::new(e1 / det, e2 / det) })
 }
 
 /// The roots t_near <= t_far of |q + t·d|² = r², or None. The discriminant is written as
-/// r² - |q - (q·d/d·d) d|² (Hearn & Baker, as in Ray Tracing Gems ch. 7), which keeps its
+/// r² - |q - (q·d/d·d) d|² (Hearn & Baker, as in TestRay Tracing Gems ch. 7), which keeps its
 /// precision for small, distant spheres and tubes where b² - ac cancels, and the roots are
 /// taken as c/root and root/a to avoid the other cancellation.
 fn quadratic_roots(q: Vec3, d: Vec3, radius: f32) -> Option<(f32, f32)> {
@@ -370,24 +386,24 @@ mod tests {
         let o = Vec3::new(0.0, 0.0, 5.0);
         let d = -Vec3::Z;
         let sphere = Primitive::Sphere { center: Vec3::ZERO, radius: 1.0 };
-        assert!((sphere.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 4.0).abs() < 1e-6);
+        assert!((sphere.intersect(&TestRay::new(o, d), 0.0, f32::MAX) - 4.0).abs() < 1e-6);
         // From inside, the far side.
-        assert!((sphere.intersect(&Ray::new(Vec3::ZERO, d), 0.0, f32::MAX) - 1.0).abs() < 1e-6);
+        assert!((sphere.intersect(&TestRay::new(Vec3::ZERO, d), 0.0, f32::MAX) - 1.0).abs() < 1e-6);
         let tube = Primitive::Cylinder { base: Vec3::new(0.0, -1.0, 0.0), axis: Vec3::Y, height: 2.0, radius: 0.5 };
-        assert!((tube.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 4.5).abs() < 1e-6);
+        assert!((tube.intersect(&TestRay::new(o, d), 0.0, f32::MAX) - 4.5).abs() < 1e-6);
         assert_eq!(
-            tube.intersect(&Ray::new(Vec3::new(0.0, 1.5, 5.0), d), 0.0, f32::MAX),
+            tube.intersect(&TestRay::new(Vec3::new(0.0, 1.5, 5.0), d), 0.0, f32::MAX),
             f32::INFINITY,
             "above the open tube"
         );
         assert_eq!(
-            tube.intersect(&Ray::new(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y), 0.0, f32::MAX),
+            tube.intersect(&TestRay::new(Vec3::new(0.0, 5.0, 0.0), -Vec3::Y), 0.0, f32::MAX),
             f32::INFINITY,
             "down its bore"
         );
         let quad = Primitive::Quad { corner: Vec3::new(-1.0, -1.0, 0.0), edge1: Vec3::X * 2.0, edge2: Vec3::Y * 2.0 };
-        assert!((quad.intersect(&Ray::new(o, d), 0.0, f32::MAX) - 5.0).abs() < 1e-6);
-        assert_eq!(quad.intersect(&Ray::new(Vec3::new(1.5, 0.0, 5.0), d), 0.0, f32::MAX), f32::INFINITY);
+        assert!((quad.intersect(&TestRay::new(o, d), 0.0, f32::MAX) - 5.0).abs() < 1e-6);
+        assert_eq!(quad.intersect(&TestRay::new(Vec3::new(1.5, 0.0, 5.0), d), 0.0, f32::MAX), f32::INFINITY);
         let h = quad.hit(o, d, 5.0);
         assert_eq!(h.ng, Vec3::Z);
         assert!((h.uv - Vec2::splat(0.5)).length() < 1e-6);
@@ -397,8 +413,8 @@ mod tests {
     fn tmin_and_tmax_bound_every_shape() {
         let sphere = Primitive::Sphere { center: Vec3::ZERO, radius: 1.0 };
         let (o, d) = (Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
-        assert_eq!(sphere.intersect(&Ray::new(o, d), 0.0, 3.9), f32::INFINITY);
-        assert!((sphere.intersect(&Ray::new(o, d), 4.5, f32::MAX) - 6.0).abs() < 1e-5);
+        assert_eq!(sphere.intersect(&TestRay::new(o, d), 0.0, 3.9), f32::INFINITY);
+        assert!((sphere.intersect(&TestRay::new(o, d), 4.5, f32::MAX) - 6.0).abs() < 1e-5);
     }
 
     /// A small sphere far away: the naive discriminant b² - c cancels to noise (both ~1e6
@@ -409,7 +425,7 @@ mod tests {
         for k in -20..=20 {
             let y = k as f32 * 0.001;
             let o = Vec3::new(0.0, y, 0.0);
-            let hit = sphere.intersect(&Ray::new(o, Vec3::X), 0.0, f32::MAX).is_finite();
+            let hit = sphere.intersect(&TestRay::new(o, Vec3::X), 0.0, f32::MAX).is_finite();
             if y.abs() < 0.0095 {
                 assert!(hit, "y = {y} missed");
             } else if y.abs() > 0.0105 {
@@ -440,7 +456,7 @@ mod tests {
                 [Vec3::ZERO, Vec3::new(0.1, -0.05, 0.2), Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.01, 0.02, -0.4)]
             {
                 let d = (target - origin).normalize();
-                let ray = Ray::new(origin, d);
+                let ray = TestRay::new(origin, d);
                 assert!(
                     tris.iter().any(|&t| intersect_triangle(t, &ray, &Shear::new(&ray)).is_some()),
                     "{origin} -> {target} slipped through"
@@ -469,7 +485,7 @@ mod tests {
                     let (lo, hi) = shape.bounds();
                     let target = lo + (hi - lo) * Vec3::new((a * 3.1).fract(), 0.5, (a * 7.3).fract());
                     let d = (target - o).normalize();
-                    let t = shape.intersect(&Ray::new(o, d), 0.0, f32::MAX);
+                    let t = shape.intersect(&TestRay::new(o, d), 0.0, f32::MAX);
                     if !t.is_finite() {
                         continue;
                     }
@@ -477,7 +493,7 @@ mod tests {
                     // Leave by the mirror direction, back toward the side the ray came from.
                     let w = d - 2.0 * d.dot(h.ng) * h.ng;
                     assert_eq!(
-                        shape.intersect(&Ray::new(h.spawn_origin(w), w), 0.0, f32::MAX),
+                        shape.intersect(&TestRay::new(h.spawn_origin(w), w), 0.0, f32::MAX),
                         f32::INFINITY,
                         "{shape:?} at {}",
                         h.p

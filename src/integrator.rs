@@ -112,8 +112,8 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
             let e = sp.material.eval(wo, wi);
             if e.f != Vec3::ZERO {
                 out.rays += 1;
-                let (so, sd, tmax) = ls.shadow_ray(&hit);
-                if !tracer.occluded(so, sd, tmax) {
+                let shadow = ls.shadow_ray(&hit);
+                if !tracer.occluded(shadow.o, shadow.d, shadow.tmax) {
                     l += beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
                 }
             }

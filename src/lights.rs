@@ -3,8 +3,8 @@
 //! One light is picked per shading point in proportion to its power; the scene decides
 //! whether the environment is among them (`Lights::new`).
 
-use crate::distribution::{Distribution1D, Distribution2D};
-use crate::geometry::{Hit, Primitive, quad_hit, quad_point, triangle_hit, triangle_point};
+use crate::distribution::{Bin, Distribution1D, Distribution2D, PointSample};
+use crate::geometry::{Hit, Primitive, Ray, quad_hit, quad_point, triangle_hit, triangle_point};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
 
@@ -107,20 +107,19 @@ impl Environment {
     }
 
     /// A direction toward the environment and its solid-angle density.
-    pub fn sample(&self, u: Vec2) -> (Vec3, f32) {
+    pub fn sample(&self, u: Vec2) -> EnvironmentSample {
         match self {
             Environment::Constant(_) => {
                 let z = 1.0 - 2.0 * u.y;
                 let r = (1.0 - z * z).max(0.0).sqrt();
                 let phi = TAU * u.x;
-                (Vec3::new(r * phi.cos(), z, r * phi.sin()), 1.0 / (4.0 * PI))
+                EnvironmentSample { wi: Vec3::new(r * phi.cos(), z, r * phi.sin()), pdf: 1.0 / (4.0 * PI) }
             }
             Environment::Map { distribution, .. } => {
-                let (uv, pdf_uv) = distribution.sample(u);
-                let d = latlong_to_direction(uv);
+                let PointSample { p: uv, pdf: pdf_uv } = distribution.sample(u);
                 let sin_theta = (PI * uv.y).sin();
                 let pdf = if sin_theta > 0.0 { pdf_uv / (2.0 * PI * PI * sin_theta) } else { 0.0 };
-                (d, pdf)
+                EnvironmentSample { wi: latlong_to_direction(uv), pdf }
             }
         }
     }
@@ -136,6 +135,13 @@ impl Environment {
             }
         }
     }
+}
+
+/// A direction drawn by `Environment::sample`, with its solid-angle density.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvironmentSample {
+    pub wi: Vec3,
+    pub pdf: f32,
 }
 
 pub fn direction_to_latlong(d: Vec3) -> Vec2 {
@@ -167,12 +173,12 @@ impl LightSample {
     /// aims at the light point from the lifted origin (pbrt's SpawnRayTo): keeping `wi` from
     /// the unlifted point instead moves where the ray meets the light, by more than the light's
     /// offset on a surface with large coordinates, and the light then shadowed itself.
-    pub fn shadow_ray(&self, hit: &crate::geometry::Hit) -> (Vec3, Vec3, f32) {
+    pub fn shadow_ray(&self, hit: &crate::geometry::Hit) -> Ray {
         let o = hit.spawn_origin(self.wi);
-        let Some(point) = self.point else { return (o, self.wi, f32::INFINITY) };
+        let Some(point) = self.point else { return Ray { o, d: self.wi, tmax: f32::INFINITY } };
         let to = point - o;
         let length = to.length();
-        (o, to / length, length * (1.0 - 1e-5) - self.offset)
+        Ray { o, d: to / length, tmax: length * (1.0 - 1e-5) - self.offset }
     }
 }
 
@@ -254,12 +260,12 @@ impl Lights {
     #[inline(always)]
     pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
         let pick = self.pick.as_ref()?;
-        let (i, rescaled) = pick.sample_discrete(u.x);
+        let Bin { index: i, u: rescaled } = pick.sample_discrete(u.x);
         let u = Vec2::new(rescaled, u.y);
         let pick_pdf = pick.discrete_pdf(i);
         if i == self.area.len() {
             let env = self.environment.as_ref()?;
-            let (wi, pdf) = env.sample(u);
+            let EnvironmentSample { wi, pdf } = env.sample(u);
             return (pdf > 0.0).then(|| LightSample {
                 wi,
                 point: None,
@@ -367,7 +373,7 @@ mod tests {
             }
         }
         assert!((total - 1.0).abs() < 1e-3, "{total}");
-        let (d, pdf) = env.sample(Vec2::new(0.37, 0.61));
+        let EnvironmentSample { wi: d, pdf } = env.sample(Vec2::new(0.37, 0.61));
         assert!((pdf - env.pdf(d)).abs() < 1e-3 * pdf);
     }
 }

@@ -27,7 +27,7 @@ use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::ploc::PlocBuilder;
-use packet::Packed;
+use packet::{Packed, PacketHit};
 use quad4::Quad4;
 use std::time::Instant;
 use triangle4::Triangle4;
@@ -107,12 +107,25 @@ fn build_bvh2(primitives: &[Primitive]) -> Bvh2 {
     bvh2
 }
 
+/// What `Accel::build` makes: the structure, and for each primitive number its index in the
+/// input (the order the rest of the scene numbers its per-primitive data in).
+pub struct Built {
+    pub accel: Accel,
+    pub order: Vec<u32>,
+}
+
+/// How many 4-wide nodes the structure holds, and how many packets of triangles and quads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    pub nodes: usize,
+    pub packets: usize,
+}
+
 impl Accel {
     /// Builds over `primitives`, each in group `groups[i]` (the scene's shape: what
     /// `group` answers for a hit, kept per packet for triangles), the triangles
-    /// among them stored as `vertices` index them; returns the structure and, for each
-    /// primitive number, its index in the input.
-    pub fn build(primitives: &[Primitive], groups: &[u32], vertices: Vertices) -> (Self, Vec<u32>) {
+    /// among them stored as `vertices` index them.
+    pub fn build(primitives: &[Primitive], groups: &[u32], vertices: Vertices) -> Built {
         let start = Instant::now();
         let mut order = Vec::with_capacity(primitives.len());
         let of_kind = |is: fn(&Primitive) -> bool| -> Vec<u32> {
@@ -146,7 +159,9 @@ impl Accel {
         });
         let analytic_group = order[analytic_from as usize..].iter().map(|&i| groups[i as usize]).collect();
         let build_seconds = start.elapsed().as_secs_f64();
-        (Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds }, order)
+        let accel =
+            Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds };
+        Built { accel, order }
     }
 
     /// The nearest intersection along o + t·d with t in (0, tmax); none for a ray with a
@@ -159,10 +174,10 @@ impl Accel {
         if !finite(o, d) {
             return None;
         }
-        let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
+        let (r, ray) = (BoxRay::new(o, d), geometry::TestRay::new(o, d));
         let mut t = tmax;
         let (mut slot, mut uv) = (None, Vec2::ZERO);
-        if let Some((packet, lane, st)) = self.quads.intersect(&r, &ray, &mut t) {
+        if let Some(PacketHit { packet, lane, uv: st }) = self.quads.intersect(&r, &ray, &mut t) {
             (slot, uv) = (Some(Slot::Quad { packet, lane }), st);
         }
         self.shapes.traverse(&r, &mut t, |code, t| {
@@ -176,7 +191,7 @@ impl Accel {
             }
             false
         });
-        if let Some((packet, lane, b)) = self.triangles.intersect(&r, &ray, &mut t) {
+        if let Some(PacketHit { packet, lane, uv: b }) = self.triangles.intersect(&r, &ray, &mut t) {
             (slot, uv) = (Some(Slot::Triangle { packet, lane }), b);
         }
         let slot = slot?;
@@ -197,7 +212,7 @@ impl Accel {
         if !finite(o, d) {
             return false;
         }
-        let (r, ray) = (BoxRay::new(o, d), geometry::Ray::new(o, d));
+        let (r, ray) = (BoxRay::new(o, d), geometry::TestRay::new(o, d));
         if self.quads.occluded(&r, &ray, tmax) {
             return true;
         }
@@ -274,10 +289,10 @@ impl Accel {
         self.analytic_from as usize + self.analytic.len()
     }
 
-    /// How many 4-wide nodes and how many packets (triangles and quads) the structure holds.
-    pub fn layout(&self) -> (usize, usize) {
+    /// How many 4-wide nodes and how many packets the structure holds.
+    pub fn layout(&self) -> Layout {
         let nodes = self.triangles.bvh.nodes.len() + self.quads.bvh.nodes.len() + self.shapes.nodes.len();
-        (nodes, self.triangles.packets.len() + self.quads.packets.len())
+        Layout { nodes, packets: self.triangles.packets.len() + self.quads.packets.len() }
     }
 
     /// Bytes held by the BVH nodes and the primitives.
@@ -303,7 +318,7 @@ mod tests {
             Primitive::Quad { corner: Vec3::new(-1.0, -1.0, -2.0), edge1: Vec3::X * 0.5, edge2: Vec3::Y * 0.5 },
             Primitive::Triangle([Vec3::new(2.0, 0.0, -3.0), Vec3::new(4.0, 0.0, -3.0), Vec3::new(3.0, 2.0, -3.0)]),
         ];
-        let (accel, order) = Accel::build(&prims, &[0; 4], Vertices::unshared(&prims));
+        let Built { accel, order } = Accel::build(&prims, &[0; 4], Vertices::unshared(&prims));
         let hit = accel.intersect(Vec3::ZERO, -Vec3::Z, f32::MAX).unwrap();
         assert_eq!(order[hit.primitive as usize], 0);
         assert!((hit.t - 4.0).abs() < 1e-5);
@@ -314,8 +329,9 @@ mod tests {
         assert!(accel.intersect(Vec3::ZERO, Vec3::Z, f32::MAX).is_none());
         // -0.0 components, along every axis.
         for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
-            let (accel, _) =
-                Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0], Vertices::default());
+            let accel =
+                Accel::build(&[Primitive::Sphere { center: -2.0 * axis, radius: 0.5 }], &[0], Vertices::default())
+                    .accel;
             assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
             assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
         }
@@ -323,7 +339,7 @@ mod tests {
 
     /// Brute force over `prims`: the nearest t in (0, tmax) and which primitive.
     fn nearest(prims: &[Primitive], o: Vec3, d: Vec3, tmax: f32) -> Option<(usize, f32)> {
-        let ray = geometry::Ray::new(o, d);
+        let ray = geometry::TestRay::new(o, d);
         prims
             .iter()
             .enumerate()
@@ -381,7 +397,7 @@ mod tests {
             let (prims, vertices) = random_scene(&mut rng, triangles);
             // Three groups, interleaved, so that leaves span groups.
             let groups: Vec<u32> = (0..prims.len() as u32).map(|i| i % 3).collect();
-            let (accel, order) = Accel::build(&prims, &groups, vertices.clone());
+            let Built { accel, order } = Accel::build(&prims, &groups, vertices.clone());
             assert_eq!(accel.primitive_count(), prims.len());
             let mut sorted = order.clone();
             sorted.sort_unstable();
@@ -454,7 +470,7 @@ mod tests {
             })
             .collect();
         for (prims, one_leaf) in [(walls, true), (scattered, false)] {
-            let (accel, order) = Accel::build(&prims, &vec![0; prims.len()], Vertices::default());
+            let Built { accel, order } = Accel::build(&prims, &vec![0; prims.len()], Vertices::default());
             assert_eq!(accel.quads.bvh.root & LEAF != 0, one_leaf, "root {:x}", accel.quads.bvh.root);
             let mut hits = 0;
             for _ in 0..4000 {
@@ -489,7 +505,7 @@ mod tests {
     fn non_finite_rays_hit_nothing() {
         use rand::SeedableRng;
         let (prims, vertices) = random_scene(&mut rand_pcg::Pcg32::seed_from_u64(11), 200);
-        let (accel, _) = Accel::build(&prims, &vec![0; prims.len()], vertices);
+        let accel = Accel::build(&prims, &vec![0; prims.len()], vertices).accel;
         let o = Vec3::new(0.1, 0.2, -7.0);
         assert!(accel.intersect(o, Vec3::Z, f32::INFINITY).is_some(), "the finite ray hits");
         for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
@@ -516,7 +532,7 @@ mod tests {
                 Primitive::Triangle([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)])
             })
             .collect();
-        let (accel, order) = Accel::build(&prims, &vec![0; prims.len()], Vertices::unshared(&prims));
+        let Built { accel, order } = Accel::build(&prims, &vec![0; prims.len()], Vertices::unshared(&prims));
         assert!(accel.triangles.bvh.stack_needed > STACK, "stack needed: {}", accel.triangles.bvh.stack_needed);
         let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
         let mut hits = 0;

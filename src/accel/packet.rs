@@ -27,16 +27,33 @@ pub(super) trait Packet: Sized {
     type Prepared;
     fn pack(lanes: &[Self::Lane]) -> Self;
     fn unpack(&self, positions: &[Vec3], lane: usize) -> Primitive;
-    fn prepare(ray: &geometry::Ray) -> Self::Prepared;
+    fn prepare(ray: &geometry::TestRay) -> Self::Prepared;
     /// The nearest lane hit, its t and its surface coordinates (`Hit::uv`). Unused lanes
     /// repeat the last primitive, so they are never nearer than it and need no mask.
     fn intersect(
         &self,
         positions: &[Vec3],
-        ray: &geometry::Ray,
+        ray: &geometry::TestRay,
         prepared: &Self::Prepared,
         tmax: f32,
-    ) -> Option<(usize, f32, Vec2)>;
+    ) -> Option<LaneHit>;
+}
+
+/// The nearest lane of a packet a ray hits: its t and its surface coordinates (`Hit::uv`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct LaneHit {
+    pub(super) lane: usize,
+    pub(super) t: f32,
+    pub(super) uv: Vec2,
+}
+
+/// The nearest hit among a `Packed`'s primitives: where it is stored, and its surface
+/// coordinates; the ray's t is the caller's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct PacketHit {
+    pub(super) packet: u32,
+    pub(super) lane: u8,
+    pub(super) uv: Vec2,
 }
 
 /// One kind of primitive in packets under its own 4-wide BVH.
@@ -139,18 +156,20 @@ impl<P: Packet> Packed<P> {
         }
     }
 
-    /// The nearest hit closer than `t_best`, as (packet, lane, uv), shortening `t_best`.
+    /// The nearest hit closer than `t_best`, shortening `t_best`.
     #[inline(always)]
-    pub(super) fn intersect(&self, r: &BoxRay, ray: &geometry::Ray, t_best: &mut f32) -> Option<(u32, u8, Vec2)> {
+    pub(super) fn intersect(&self, r: &BoxRay, ray: &geometry::TestRay, t_best: &mut f32) -> Option<PacketHit> {
         let mut best = None;
         let mut prepared = None;
         self.bvh.traverse(r, t_best, |code, t_best| {
             let prepared = prepared.get_or_insert_with(|| P::prepare(ray));
             let (first, count) = leaf_range(code);
             for packet in first..first + count {
-                if let Some((lane, t, uv)) = self.packets[packet].intersect(&self.positions, ray, prepared, *t_best) {
+                if let Some(LaneHit { lane, t, uv }) =
+                    self.packets[packet].intersect(&self.positions, ray, prepared, *t_best)
+                {
                     *t_best = t;
-                    best = Some((packet as u32, lane as u8, uv));
+                    best = Some(PacketHit { packet: packet as u32, lane: lane as u8, uv });
                 }
             }
             false
@@ -159,7 +178,7 @@ impl<P: Packet> Packed<P> {
     }
 
     #[inline(always)]
-    pub(super) fn occluded(&self, r: &BoxRay, ray: &geometry::Ray, tmax: f32) -> bool {
+    pub(super) fn occluded(&self, r: &BoxRay, ray: &geometry::TestRay, tmax: f32) -> bool {
         let (mut hit, mut prepared) = (false, None);
         self.bvh.traverse(r, &mut { tmax }, |code, t| {
             let prepared = prepared.get_or_insert_with(|| P::prepare(ray));

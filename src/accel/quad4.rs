@@ -1,7 +1,7 @@
 //! Up to four parallelograms in SIMD lanes, tested against one ray at once.
 
-use super::packet::{Packet, nearest_lane};
-use crate::geometry::{Hit, Primitive, Ray, quad_axes, quad_normal_and_offset, quad_point};
+use super::packet::{LaneHit, Packet, nearest_lane};
+use crate::geometry::{Hit, Primitive, TestRay, quad_axes, quad_normal_and_offset, quad_point};
 use glam::{Vec2, Vec3, Vec4};
 
 /// Up to four parallelograms in SIMD lanes, tested as `intersect_quad` tests one, operation
@@ -63,7 +63,7 @@ impl Quad4 {
 
     /// The nearest quad hit in (0, tmax): its lane, t and (s, t); the first of equals.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    pub fn intersect(&self, ray: &TestRay, tmax: f32) -> Option<LaneHit> {
         let o: V4 = ray.o.to_array().map(Vec4::splat);
         let d: V4 = ray.d.to_array().map(Vec4::splat);
         let denom = dot4(&self.n, &d);
@@ -79,7 +79,7 @@ impl Quad4 {
         let (s, u) = (dot4(&q, &self.s_axis), dot4(&q, &self.t_axis));
         let inside = |x: Vec4| x.cmpge(Vec4::ZERO) & x.cmple(Vec4::ONE);
         let i = nearest_lane(mask & (inside(s) & inside(u)).bitmask(), t)?;
-        Some((i, t[i], Vec2::new(s[i], u[i])))
+        Some(LaneHit { lane: i, t: t[i], uv: Vec2::new(s[i], u[i]) })
     }
 }
 
@@ -102,9 +102,9 @@ impl Packet for Quad4 {
         let [corner, edge1, edge2] = self.quad(lane);
         Primitive::Quad { corner, edge1, edge2 }
     }
-    fn prepare(_: &Ray) {}
+    fn prepare(_: &TestRay) {}
     #[inline(always)]
-    fn intersect(&self, _: &[Vec3], ray: &Ray, _: &(), tmax: f32) -> Option<(usize, f32, Vec2)> {
+    fn intersect(&self, _: &[Vec3], ray: &TestRay, _: &(), tmax: f32) -> Option<LaneHit> {
         Quad4::intersect(self, ray, tmax)
     }
 }
@@ -126,10 +126,11 @@ mod tests {
             let packet = Quad4::new(&[q]);
             let d = -Vec3::Z;
             let (inside, outside) =
-                (Ray::new(Vec3::new(0.5 * size, 0.0, size), d), Ray::new(Vec3::new(1.5 * size, 0.0, size), d));
+                (TestRay::new(Vec3::new(0.5 * size, 0.0, size), d), TestRay::new(Vec3::new(1.5 * size, 0.0, size), d));
             assert_eq!(quad.intersect(&inside, 0.0, f32::MAX), size, "{size}");
             assert_eq!(quad.intersect(&outside, 0.0, f32::MAX), f32::INFINITY, "{size}");
-            let (_, t, uv) = packet.intersect(&inside, f32::MAX).unwrap_or_else(|| panic!("{size}: the packet misses"));
+            let LaneHit { t, uv, .. } =
+                packet.intersect(&inside, f32::MAX).unwrap_or_else(|| panic!("{size}: the packet misses"));
             assert!(t == size && (uv - Vec2::new(0.75, 0.5)).abs().max_element() < 1e-6, "{size}: {t} {uv}");
             assert_eq!(packet.intersect(&outside, f32::MAX), None, "{size}");
         }

@@ -1,7 +1,7 @@
 //! Up to four triangles in SIMD lanes, tested against one ray at once.
 
-use super::packet::{Packet, nearest_lane};
-use crate::geometry::{Primitive, Ray, Shear, intersect_triangle};
+use super::packet::{LaneHit, Packet, nearest_lane};
+use crate::geometry::{Primitive, Shear, TestRay, intersect_triangle};
 use glam::{Vec2, Vec3, Vec4};
 
 /// Up to four triangles in SIMD lanes, as the indices of their vertices in the mesh's shared
@@ -50,7 +50,7 @@ impl Triangle4 {
     // traversals, a bunny render took 351.3M instructions against 344.2M, the Cornell box
     // 572.1M against 538.2M (callgrind, 128², 4 spp, 1 thread).
     #[inline(never)]
-    pub fn intersect(&self, positions: &[Vec3], ray: &Ray, shear: &Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    pub fn intersect(&self, positions: &[Vec3], ray: &TestRay, shear: &Shear, tmax: f32) -> Option<LaneHit> {
         let [kx, ky, kz] = shear.axes.map(usize::from);
         let (o, s) = (ray.o.to_array(), shear.s);
         let rel = |p: &[Vec4; 3]| {
@@ -70,9 +70,12 @@ impl Triangle4 {
         if (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).any() {
             // An edge through the ray exactly: the scalar test redoes it in f64.
             return (0..4)
-                .filter_map(|i| intersect_triangle(self.triangle(positions, i), ray, shear).map(|(t, b)| (i, t, b)))
-                .filter(|&(_, t, _)| t < tmax)
-                .min_by(|x, y| x.1.total_cmp(&y.1));
+                .filter_map(|i| {
+                    let hit = intersect_triangle(self.triangle(positions, i), ray, shear)?;
+                    Some(LaneHit { lane: i, t: hit.t, uv: hit.b })
+                })
+                .filter(|h| h.t < tmax)
+                .min_by(|x, y| x.t.total_cmp(&y.t));
         }
         let negative = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
         let positive = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
@@ -81,7 +84,7 @@ impl Triangle4 {
         // t > 0 and t < tmax also reject det = 0 (t = ±inf or NaN) and non-finite t.
         let hit = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(tmax.min(f32::MAX)));
         let i = nearest_lane(hit.bitmask(), t)?;
-        Some((i, t[i], Vec2::new(e1[i] / det[i], e2[i] / det[i])))
+        Some(LaneHit { lane: i, t: t[i], uv: Vec2::new(e1[i] / det[i], e2[i] / det[i]) })
     }
 }
 
@@ -106,11 +109,11 @@ impl Packet for Triangle4 {
         Primitive::Triangle(self.triangle(positions, lane))
     }
     #[inline(always)]
-    fn prepare(ray: &Ray) -> Shear {
+    fn prepare(ray: &TestRay) -> Shear {
         Shear::new(ray)
     }
     #[inline(always)]
-    fn intersect(&self, positions: &[Vec3], ray: &Ray, shear: &Shear, tmax: f32) -> Option<(usize, f32, Vec2)> {
+    fn intersect(&self, positions: &[Vec3], ray: &TestRay, shear: &Shear, tmax: f32) -> Option<LaneHit> {
         Triangle4::intersect(self, positions, ray, shear, tmax)
     }
 }

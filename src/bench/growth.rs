@@ -37,7 +37,7 @@ pub fn growth(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<GrowthPoint>> 
     let mut points = Vec::new();
     let measure = |name: String, scene: &Scene| -> Result<GrowthPoint> {
         let primary = primary_rays(scene, plan.rays_spp);
-        let (bounce, _) = secondary_rays(scene, &primary);
+        let bounce = secondary_rays(scene, &primary).bounce;
         let s = scene.settings;
         Ok(GrowthPoint {
             scene: name,

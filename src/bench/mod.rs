@@ -13,7 +13,8 @@ mod split;
 pub use growth::{GrowthPoint, growth};
 pub use mesh::{GeneratedMesh, MESHES, generate_meshes};
 pub use rays::{
-    PathRate, Ray, RayRate, build_seconds, dump, floor_rays, path_trace, primary_rays, secondary_rays, trace_rays,
+    PathRate, RayRate, SecondaryRays, build_seconds, dump, floor_rays, path_trace, primary_rays, secondary_rays,
+    trace_rays,
 };
 pub use split::{TracingSplit, tracing_split};
 
@@ -129,7 +130,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
             (build_seconds(&primitives, &vertices, 1, 3)?, build_seconds(&primitives, &vertices, plan.threads, 3)?);
         progress(&format!("{name}: ray batches"));
         let primary = primary_rays(&scene, plan.rays_spp);
-        let (bounce, shadow) = secondary_rays(&scene, &primary);
+        let SecondaryRays { bounce, shadow } = secondary_rays(&scene, &primary);
         if let Some(dir) = &plan.dump {
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
             dump(&scene, &bounce, &dir.join(format!("{name}.triangles.f32")), &dir.join(format!("{name}.rays.f32")))?;
@@ -156,7 +157,7 @@ pub fn run(plan: &Plan, progress: &dyn Fn(&str)) -> Result<Vec<Report>> {
         let small = Scene::load(&path, &Overrides { spp: Some(plan.scaling_spp), ..Overrides::default() })?;
         let (t1, tn) = scaling_runs(&small, plan.threads)?;
         let memory_bytes = scene.memory_bytes();
-        let (bvh_nodes, packets) = scene.accel.layout();
+        let crate::accel::Layout { nodes: bvh_nodes, packets } = scene.accel.layout();
         reports.push(Report {
             scene: name.to_string(),
             file: path,

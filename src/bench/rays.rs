@@ -3,7 +3,7 @@
 //! intersection only; BVH build times; and the batches written out for another ray tracer.
 
 use crate::accel::{Accel, Vertices};
-use crate::geometry::{Primitive, bounds_of};
+use crate::geometry::{Primitive, Ray, bounds_of};
 use crate::render::{self, Options};
 use crate::sampler::{Sampler, SamplerKind};
 use crate::sampling::sample_cosine_hemisphere;
@@ -14,14 +14,6 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
-
-/// One ray of a batch: origin, unit direction, far end.
-#[derive(Clone, Copy, Debug)]
-pub struct Ray {
-    pub o: Vec3,
-    pub d: Vec3,
-    pub tmax: f32,
-}
 
 /// Camera rays, one per pixel and sample, in the renderer's 16×16-tile order.
 pub fn primary_rays(scene: &Scene, spp: u32) -> Vec<Ray> {
@@ -45,7 +37,7 @@ pub fn primary_rays(scene: &Scene, spp: u32) -> Vec<Ray> {
 /// From where each primary ray hit: a cosine-distributed direction about the side of the
 /// surface it was seen from (incoherent, as bounces are), and a shadow ray to a point on a
 /// light picked by power. Rays that missed make neither.
-pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
+pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> SecondaryRays {
     let hits: Vec<(usize, crate::geometry::Hit, Vec3)> = primary
         .par_iter()
         .enumerate()
@@ -62,11 +54,17 @@ pub fn secondary_rays(scene: &Scene, primary: &[Ray]) -> (Vec<Ray>, Vec<Ray>) {
         let wi = Frame::from_normal(n).to_world(sample_cosine_hemisphere(sampler.get2()));
         bounce.push(Ray { o: hit.spawn_origin(wi), d: wi, tmax: f32::INFINITY });
         if let Some(ls) = scene.lights.sample(hit.p, sampler.get2()) {
-            let (o, d, tmax) = ls.shadow_ray(&hit);
-            shadow.push(Ray { o, d, tmax });
+            shadow.push(ls.shadow_ray(&hit));
         }
     }
-    (bounce, shadow)
+    SecondaryRays { bounce, shadow }
+}
+
+/// What `secondary_rays` makes of a batch of camera rays.
+pub struct SecondaryRays {
+    /// Incoherent rays, as a path's bounces are.
+    pub bounce: Vec<Ray>,
+    pub shadow: Vec<Ray>,
 }
 
 /// As many rays as `like`, from outside the scene's bounds and pointing away from them: every
@@ -125,7 +123,7 @@ pub fn build_seconds(primitives: &[Primitive], vertices: &Vertices, threads: usi
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let mut best = f64::INFINITY;
     for _ in 0..repeats {
-        let (accel, _) = pool.install(|| Accel::build(primitives, &vec![0; primitives.len()], vertices.clone()));
+        let accel = pool.install(|| Accel::build(primitives, &vec![0; primitives.len()], vertices.clone()).accel);
         best = best.min(accel.build_seconds);
     }
     Ok(best)

@@ -1,7 +1,7 @@
 //! A render's time split into its tracing and the rest, behind `cargo bench --bench split`.
 
-use super::rays::Ray;
 use crate::accel::Accel;
+use crate::geometry::Ray;
 use crate::integrator::Tracer;
 use crate::render;
 use crate::scene::Scene;

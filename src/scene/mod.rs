@@ -145,7 +145,7 @@ impl Builder {
     }
 
     fn finish(self, origin: DVec3, camera: Camera, settings: Settings, environment: Option<Environment>) -> Scene {
-        let (accel, order) = Accel::build(&self.primitives, &self.primitive_shape, self.vertices);
+        let crate::accel::Built { accel, order } = Accel::build(&self.primitives, &self.primitive_shape, self.vertices);
         let mut position = vec![0u32; order.len()];
         for (bvh_index, &original) in order.iter().enumerate() {
             position[original as usize] = bvh_index as u32;

@@ -185,7 +185,7 @@ radiance = 10.0
             let o = p + Vec3::Y;
             let hit = s.accel.primitive(ground as u32).hit(o, -Vec3::Y, 1.0);
             let ls = s.lights.sample(hit.p, sampler.get2()).expect("one light, in view");
-            let (so, d, tmax) = ls.shadow_ray(&hit);
+            let lobe::geometry::Ray { o: so, d, tmax } = ls.shadow_ray(&hit);
             shadowed += s.accel.occluded(so, d, tmax) as u32;
             assert!(tmax > 0.0, "sample {k}");
         }
