@@ -6,7 +6,7 @@
 #   bash bench/ab.sh RUNS SCENE "RENDER ARGS" BUILD...
 #   bash bench/ab.sh 8 scenes/bench/cornell.toml "--spp 4 --threads 1" /tmp/lobe-before target/release/lobe
 #
-# The steps table of docs/performance.md measures a change this way: the build before it (from
+# The steps table (docs/steps.md) measures a change this way: the build before it (from
 # `git worktree add /tmp/before <rev> && cargo build --release --manifest-path
 # /tmp/before/Cargo.toml --target-dir /tmp/before-target`) against the build with it.
 set -euo pipefail

@@ -2,7 +2,7 @@
 //!
 //! Per sample: the sampler's set-up and 8 calls (4 `get1`, 4 `get2`), as a path of two or
 //! three interactions draws them, for each sampler kind; the best of 5 runs of 1M samples.
-//! docs/performance.md has the figures.
+//! docs/steps.md has the figures.
 
 use lobe::sampler::{Sampler, SamplerKind};
 use std::hint::black_box;

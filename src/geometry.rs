@@ -181,7 +181,7 @@ pub struct Ray {
 ///
 /// Its vectors are 16-byte `Vec3A`s: with 12-byte `Vec3`s the ray was copied in 8- and 4-byte
 /// pieces and read back as 16-byte vectors, a load the store buffer cannot forward, and those
-/// stalls were the hottest instructions of `Accel::intersect` (docs/performance.md).
+/// stalls were the hottest instructions of `Accel::intersect` (docs/steps.md).
 #[derive(Clone, Copy, Debug)]
 pub struct TestRay {
     pub o: Vec3A,

@@ -11,7 +11,7 @@
 //! `Material::sample`) are inlined into this loop. Called, they returned their structs through
 //! memory, and the loop read them back before the stores had landed: store-forwarding stalls
 //! were the hottest instructions of a profile. Inlined, the values stay in registers (Cornell
-//! box 1.85 → 1.67 s, docs/performance.md).
+//! box 1.85 → 1.67 s, docs/steps.md).
 
 use crate::accel::{Accel, Intersection};
 use crate::sampler::Sampler;

@@ -1,11 +1,15 @@
 //! lobe: a Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
 //!
-//! Modules follow the data flow: [`scene`] (files, OBJ/MTL) → [`geometry`] and [`accel`]
-//! (primitives in 4-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using [`brdf`],
-//! [`lights`], [`sampling`]) → [`render`] (tiles, passes) → [`film`] → [`output`] (EXR, PNG).
-//! Beside them: [`quadrature`] and [`albedo`], the deterministic reference every BRDF and
-//! furnace test compares against, [`plot`], a picture of a lobe, and [`bench`],
-//! the measurements behind `lobe bench`.
+//! Modules follow the data flow: [`scene`] (files, OBJ/MTL, settings) → [`geometry`] and
+//! [`accel`] (primitives in 4-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using
+//! [`brdf`], [`lights`] with [`distribution`], [`sampler`] and [`sampling`]) → [`render`]
+//! (tiles, passes) → [`film`] → [`image`] → [`output`] (EXR, PNG).
+//!
+//! Beside them, reading renders back: [`compare`] (statistics against a reference),
+//! [`converge`] (error against time), [`figures`] (the paper's figures and the stored
+//! references). [`quadrature`] and [`albedo`] are the deterministic reference every BRDF and
+//! furnace test compares against, [`plot`] draws a lobe, and [`bench`] holds the measurements
+//! behind `lobe bench`.
 
 // Input checks are written `!(x > 0.0)` on purpose: a NaN fails them, where `x <= 0.0` would
 // let it through.

@@ -53,11 +53,14 @@ impl SamplerKind {
     }
 }
 
-/// Calls (dimensions) drawn stratified before the rest come from PCG: the film position, the
-/// first three interactions' light and BRDF samples (one 2D number each) and the fourth's
-/// light sample, where stratification pays; past them its cost (hashes, scrambles) bought no
-/// measurable error (docs/performance.md; all 64 from Sobol, or from multijitter, left the
-/// bench bunny's error where it was).
+/// Calls (dimensions) drawn stratified before the rest come from PCG. A path draws the film
+/// position, then at each interaction a light sample and a BRDF sample (one 2D number each),
+/// and after the BRDF sample of every interaction from the `rr_depth`-th on a roulette number
+/// (1D). With the default `rr_depth` = 3 the eight are the film position, the first three
+/// interactions' light and BRDF samples and the third's roulette number; with roulette off,
+/// the fourth's light sample instead. Past them stratification's cost (hashes, scrambles)
+/// bought no measurable error (docs/steps.md; all 64 from Sobol, or from multijitter, left
+/// the bench bunny's error where it was).
 const STRATIFIED_DIMENSIONS: u64 = 8;
 
 /// The multijitter sampler's pattern has at most this many cells (4096²); a pixel's samples
@@ -262,7 +265,7 @@ impl Domain {
     /// each a bijection on the index's bits, in place of Kensler's nine multiplications; other
     /// lens take his. Its two multiplications cost a third of his, and with it the bench
     /// scenes' error at 64 spp fell by 1.5–9 % on seven of eight, rising 0.6 % on the eighth
-    /// (docs/performance.md's steps table, by `bash bench/peers/run.sh --equal-error`). The
+    /// (docs/steps.md, by `bash bench/peers/run.sh --equal-error`). The
     /// cells' shuffle keeps Kensler's hash: it pairs one dimension pair's points with
     /// another's, and a cheaper hash there lowered one bench scene's error and raised
     /// another's.

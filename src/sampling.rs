@@ -26,7 +26,7 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
 
 /// sin a and cos a for |a| ≤ π/4, by the minimax polynomials of Cephes' `sinf` and `cosf`
 /// (Moshier; within about an ulp there), inline where libm's `sincosf` reduces any argument
-/// and is a call: that call was 1.8 % of a bunny render's time (docs/performance.md).
+/// and is a call: that call was 1.8 % of a bunny render's time (docs/steps.md).
 #[inline]
 fn sin_cos_quarter(a: f32) -> (f32, f32) {
     let z = a * a;

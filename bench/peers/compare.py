@@ -10,10 +10,11 @@ Beside each peer's time is the ratio of its image mean to lobe's: ~1.000 says th
 rendered the same scene. Mitsuba's llvm variant renders the glossy variants with the same
 BRDF (ashikhmin_shirley.py, compiled into its kernel); Mitsuba scalar and Cycles with an
 anisotropic Beckmann conductor of matching width, not Ashikhmin–Shirley, so their glossy
-means differ by design. Results go to target/peers/results.json. LOBE=path runs another lobe
+means differ by design. Results go to target/peers/results.json (record.py files them in docs/runs/). LOBE=path runs another lobe
 binary (this script's and equal_error.py's), to set two builds side by side."""
 
 import argparse
+import datetime
 import json
 import os
 import statistics
@@ -89,7 +90,9 @@ def main():
                      + (["--spp", "1", "--scaling-spp", "1"] if args.rays_only else []))
     import mitsuba as mi
     mi.set_variant("scalar_rgb")
-    results = {"threads": bench["threads"], "cpu": cpu(), "scenes": []}
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M")
+    results = {"when": when, "lobe_commit": commit, "threads": bench["threads"], "cpu": cpu(), "scenes": []}
     for sc in bench["scenes"]:
         name, file = sc["scene"], sc["file"]
         emb = run_json([PY, "embree_rays.py", OUT, name])

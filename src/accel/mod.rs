@@ -5,7 +5,7 @@
 //! when the surface area heuristic finds that cheaper). obvhs builds each as a binary BVH
 //! (PLOC plus reinsertion); it is collapsed here into 4-wide nodes whose child boxes are
 //! tested in one SIMD step, with the children visited nearest first. obvhs's own CWBVH was
-//! the first choice and reached 0.26–0.40× Embree's incoherent ray rate (docs/performance.md):
+//! the first choice and reached 0.26–0.40× Embree's incoherent ray rate (docs/runs/notebook-2026-12-14-to-17.md):
 //! its 8-bit child boxes cost more to decode on a CPU than full-precision ones cost to load.
 //!
 //! Primitives are numbered in traversal order: triangles first, leaf by leaf and lane by
@@ -168,7 +168,7 @@ impl Accel {
     /// non-finite component.
     // Inlined into the path loop: called, it returned the intersection through memory in
     // 4-byte stores that the loop read back 8 and 16 bytes at a time, a stalled load
-    // (integrator.rs says more; docs/performance.md has the measurement).
+    // (integrator.rs says more; docs/steps.md has the measurement).
     #[inline(always)]
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
         if !finite(o, d) {

@@ -9,7 +9,7 @@ use glam::{Vec2, Vec3, Vec4};
 /// step for step, as `intersect_triangle`: the lanes give bit-identical t. Unused lanes
 /// repeat the last triangle. Indices rather than vertex copies: 48 bytes a packet instead of
 /// 144, and the shading data's look-up for free; gathering the vertices costs ~5–10 % of the
-/// ray rate on the bench scenes (docs/performance.md).
+/// ray rate on the bench scenes (docs/steps.md).
 #[derive(Clone, Copy, Debug)]
 #[repr(C)]
 pub struct Triangle4 {
@@ -93,7 +93,7 @@ impl Triangle4 {
 /// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
 impl Packet for Triangle4 {
     /// Two packets: against one, 17–19 % fewer bytes a triangle (fewer nodes) at the same
-    /// speed (docs/performance.md).
+    /// speed (docs/steps.md).
     const LEAF_SIZE: usize = 8;
     const MERGE_AREA: f32 = f32::INFINITY;
     /// A mesh is one group, so its packets almost never span two: a group per packet is about
