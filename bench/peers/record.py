@@ -43,7 +43,7 @@ def chart(runs, path):
                 r = ratio(v)
                 if r is not None:
                     lines.setdefault(f"{scene['scene']} {v['variant']}", []).append((k, r))
-    width, height, left, right, top, bottom = 900, 420, 60, 170, 30, 80
+    width, height, left, right, top, bottom = 900, 460, 60, 170, 30, 120
     lo, hi = 0.0, max(1.6, max(r for pts in lines.values() for _, r in pts) * 1.05)
     x = lambda k: left + (width - left - right) * k / max(1, len(runs) - 1)
     y = lambda r: top + (height - top - bottom) * (hi - r) / (hi - lo)
