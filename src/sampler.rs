@@ -144,10 +144,11 @@ impl Sampler {
         if self.kind == SamplerKind::Independent || self.dimension >= STRATIFIED_DIMENSIONS {
             return self.rng.random();
         }
-        let [shuffle, sx, _] = self.next_seeds();
+        let keys = self.next_keys();
+        let (shuffle, sx) = (keys.shuffle(), keys.sx());
         if self.kind == SamplerKind::Multijitter {
             // One sample in each of `count` strata.
-            let stratum = self.strata.kensler_permute(self.in_count, shuffle);
+            let stratum = self.strata.kensler_permute(self.in_count, shuffle, keys.rotations()[0]);
             return ((stratum as f32 + self.rng.random::<f32>()) / self.strata.len as f32).min(ONE_MINUS_EPSILON);
         }
         to_unit(laine_karras(self.shuffled_index(shuffle), sx).reverse_bits())
@@ -158,10 +159,11 @@ impl Sampler {
         if self.kind == SamplerKind::Independent || self.dimension >= STRATIFIED_DIMENSIONS {
             return Vec2::new(self.rng.random(), self.rng.random());
         }
-        let [shuffle, sx, sy] = self.next_seeds();
+        let keys = self.next_keys();
         if self.kind == SamplerKind::Multijitter {
-            return self.multijitter(shuffle, sx, sy);
+            return self.multijitter(keys);
         }
+        let (shuffle, sx, sy) = (keys.shuffle(), keys.sx(), keys.sy());
         let i = self.shuffled_index(shuffle);
         // Owen scrambling is reverse ∘ Laine–Karras ∘ reverse; the first dimension is the
         // reversed index, so its inner reversal cancels, and the second's tables are stored
@@ -177,12 +179,14 @@ impl Sampler {
     /// ("correlated"), so that the pixel's points fall one to each fine column and fine row;
     /// then jitter, from PCG (Mitsuba's too), which is cheaper than Kensler's hash of the index.
     #[inline]
-    fn multijitter(&mut self, shuffle: u32, sx: u32, sy: u32) -> Vec2 {
+    fn multijitter(&mut self, keys: Keys) -> Vec2 {
         let (m, n) = (self.columns.len, self.rows.len);
-        let cell = self.cells.kensler_permute(self.in_grid, shuffle);
+        let [cell_rotation, row_rotation] = keys.rotations();
+        let cell = self.cells.kensler_permute(self.in_grid, keys.shuffle(), cell_rotation);
         let (col, row) = (cell & (m - 1), cell >> self.log2_m);
-        let fine_x = self.rows.fine_permute(row, sx);
-        let fine_y = self.columns.fine_permute(col, sy);
+        let fine_x = self.rows.fine_permute(row, keys.sx(), row_rotation);
+        // m is a power of two, whose permutation takes no rotation.
+        let fine_y = self.columns.fine_permute(col, keys.sy(), 0);
         let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());
         // (col + (fine_x + jx) / n) / m, and likewise y, over the m·n fine columns and rows.
         let x = ((col * n + fine_x) as f32 + jx) * self.inv_cells;
@@ -197,12 +201,41 @@ impl Sampler {
         laine_karras(self.index_reversed, seed).reverse_bits()
     }
 
-    /// Three 32-bit seeds for the next dimension: index shuffle and the two scrambles.
+    /// The next dimension's keys.
     #[inline]
-    fn next_seeds(&mut self) -> [u32; 3] {
+    fn next_keys(&mut self) -> Keys {
         let h = splitmix64(self.pixel_hash ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15));
         self.dimension += 1;
-        [h as u32, (h >> 32) as u32, (h.wrapping_mul(0xd6e8_feb8_6659_fd93) >> 32) as u32]
+        Keys(h)
+    }
+}
+
+/// The hash of (seed, pixel, dimension) that keys one dimension's permutations and scrambles.
+#[derive(Clone, Copy, Debug)]
+struct Keys(u64);
+
+impl Keys {
+    /// The sample index's shuffle (Sobol) or the cells' and strata's permutation (multijitter).
+    fn shuffle(self) -> u32 {
+        self.0 as u32
+    }
+    /// The x scramble (Sobol) or the fine columns' permutation (multijitter).
+    fn sx(self) -> u32 {
+        (self.0 >> 32) as u32
+    }
+    /// The y scramble, or the fine rows' permutation.
+    fn sy(self) -> u32 {
+        (self.0.wrapping_mul(0xd6e8_feb8_6659_fd93) >> 32) as u32
+    }
+    /// The final rotations of multijitter's cell (or stratum) and fine-column permutations,
+    /// from a second hash: what makes each sample's cell uniform is a rotation independent of
+    /// the permutation it rotates. Taken from the permutation's own key, as Kensler's
+    /// (i + seed) mod len and an earlier Lemire reduction of the seed's top bits were, it left
+    /// some cells more often empty than others: 9 spp, 9 samples over 10 cells, put 1.5 % too
+    /// few in one row of cells (tests/sampler.rs).
+    fn rotations(self) -> [u32; 2] {
+        let g = splitmix64(self.0);
+        [g as u32, (g >> 32) as u32]
     }
 }
 
@@ -228,9 +261,10 @@ impl Domain {
     }
 
     /// Kensler's hashed permutation of 0..len, keyed by `seed`: a bijection on the next power
-    /// of two, repeated (cycle walking) until the value falls below len, then rotated.
+    /// of two, repeated (cycle walking) until the value falls below len, then rotated by a
+    /// number in 0..len drawn from `rotation`, which must be independent of `seed`.
     #[inline]
-    fn kensler_permute(&self, mut i: u32, seed: u32) -> u32 {
+    fn kensler_permute(&self, mut i: u32, seed: u32, rotation: u32) -> u32 {
         let (len, w) = (self.len, self.mask);
         loop {
             i ^= seed;
@@ -252,9 +286,8 @@ impl Domain {
             i &= w;
             i ^= i >> 5;
             if i < len {
-                // Rotated by a number in 0..len drawn from the seed by a multiply and shift
-                // (Lemire's reduction) where Kensler takes (i + seed) mod len: no division.
-                let r = ((seed as u64 * len as u64) >> 32) as u32;
+                // The rotation by a multiply and shift (Lemire's reduction): no division.
+                let r = ((rotation as u64 * len as u64) >> 32) as u32;
                 return if i + r >= len { i + r - len } else { i + r };
             }
         }
@@ -270,9 +303,9 @@ impl Domain {
     /// another's, and a cheaper hash there lowered one bench scene's error and raised
     /// another's.
     #[inline]
-    fn fine_permute(&self, i: u32, seed: u32) -> u32 {
+    fn fine_permute(&self, i: u32, seed: u32, rotation: u32) -> u32 {
         if self.half_bits == 0 {
-            return self.kensler_permute(i, seed);
+            return self.kensler_permute(i, seed, rotation);
         }
         let w = self.mask;
         let mut p = (i ^ seed) & w;
@@ -447,7 +480,7 @@ mod tests {
     #[test]
     fn kensler_permute_is_a_permutation() {
         for len in 1..=300u32 {
-            assert_permutes(|i, len, seed| Domain::new(len).kensler_permute(i, seed), len);
+            assert_permutes(|i, len, seed| Domain::new(len).kensler_permute(i, seed, seed.rotate_left(13)), len);
         }
     }
 
@@ -455,7 +488,7 @@ mod tests {
     #[test]
     fn fine_permute_is_a_permutation() {
         for len in (0..=12).map(|k| 1u32 << k).chain([3, 5, 48, 100]) {
-            assert_permutes(|i, len, seed| Domain::new(len).fine_permute(i, seed), len);
+            assert_permutes(|i, len, seed| Domain::new(len).fine_permute(i, seed, seed.rotate_left(13)), len);
         }
     }
 

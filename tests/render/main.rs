@@ -7,6 +7,7 @@ mod loading;
 mod policy;
 mod regression;
 mod stability;
+mod stripes;
 
 use lobe::film::Film;
 use lobe::render::{Options, render};
