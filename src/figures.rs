@@ -140,7 +140,17 @@ pub fn load(path: &str, text: &str, defines: &[&str], overrides: Overrides) -> R
 impl Reference {
     /// The scene at the reference's resolution, with `spp` and `seed`.
     pub fn scene(&self, spp: u32, seed: u64) -> Result<Scene> {
-        let overrides = Overrides {
+        self.load(self.overrides(spp, seed))
+    }
+
+    /// The scene with `overrides`, which `overrides` starts.
+    pub fn load(&self, overrides: Overrides) -> Result<Scene> {
+        load(self.path, self.text, self.defines, overrides)
+    }
+
+    /// What makes the scene the reference's: its resolution, with `spp` and `seed`.
+    pub fn overrides(&self, spp: u32, seed: u64) -> Overrides {
+        Overrides {
             width: Some(self.width),
             height: Some(self.height),
             spp: Some(spp),
@@ -149,8 +159,7 @@ impl Reference {
             // pixel's sample variance to estimate its error, which stratified samples overstate.
             sampler: Some(SamplerKind::Independent),
             ..Overrides::default()
-        };
-        load(self.path, self.text, self.defines, overrides)
+        }
     }
 }
 

@@ -118,8 +118,8 @@ fn the_mixture_is_never_far_behind_and_never_worst() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reference").join(format!("{}.exr", r.name));
         let reference = lobe::output::read_image(&path).unwrap().rgb;
         let eff = |sampling: &str| {
-            let mut scene = r.scene(64, 3).unwrap();
-            scene.settings.sampling = lobe::brdf::Sampling::from_name(sampling).unwrap();
+            let sampling = lobe::brdf::Sampling::from_name(sampling);
+            let scene = r.load(lobe::scene::Overrides { sampling, ..r.overrides(64, 3) }).unwrap();
             let film = render_film(&scene, 2);
             1.0 / (errors(&film.mean(), &reference).rel_mse * film.rays as f64)
         };
