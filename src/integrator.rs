@@ -4,7 +4,7 @@
 //! against light sampling when a BRDF sample found it); sample one light by power and trace a
 //! shadow ray (weighted against BRDF sampling); sample the BRDF with the scene's strategy
 //! (`mis`, `lobe` or `cosine`, the BRDF module's one-sample mixture) for the next direction;
-//! Russian roulette from the `rr_depth`-th interaction on (`RR_DEPTH` by default). `max_bounces` counts surface
+//! Russian roulette from the `rr_depth`-th interaction on (`Settings::default`: the 3rd), never before a path's last segment. `max_bounces` counts surface
 //! interactions: 1 is direct lighting only.
 //!
 //! The steps of a hit (`Accel::intersect`, `Accel::hit`, `Scene::shade`, `Lights::sample`,
@@ -129,8 +129,10 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
         (brdf_pdf, from) = (s.pdf, hit.p);
         (o, d) = (hit.spawn_origin(wi), wi);
         depth += 1;
-        // Roulette.
-        if depth >= settings.rr_depth {
+        // Roulette, from the `rr_depth`-th interaction on; not before the last segment, whose
+        // emission is all a path has left to gather, so that `rr_depth` ≥ `max_bounces` is no
+        // roulette at all.
+        if depth >= settings.rr_depth && depth < settings.max_bounces {
             let q = beta.max_element().min(0.95);
             if sampler.get1() >= q {
                 break;

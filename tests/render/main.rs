@@ -6,6 +6,7 @@ mod furnace;
 mod loading;
 mod policy;
 mod regression;
+mod roulette;
 mod stability;
 mod stripes;
 
