@@ -13,6 +13,13 @@ use crate::sampling::{ONE_MINUS_EPSILON, cosine_hemisphere_pdf, reflect, sample_
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, PI};
 
+/// The share of cosine samples the `lobe` strategy keeps on a material with a diffuse term: a
+/// defensive floor (Hesterberg 1995). The lobe alone has a density that underflows f32 away
+/// from a narrow lobe (cos^400 θh is below 1e-38 past θh ≈ 37°) where the diffuse term does
+/// not, so it never drew those directions and lost their light: the default scene's red
+/// sphere was 13 % dark in red under `--sampling lobe`, with every test passing.
+pub const LOBE_DEFENSIVE_SHARE: f32 = 0.1;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AshikhminShirley {
     rs: Vec3,
@@ -203,6 +210,8 @@ impl AshikhminShirley {
     ///   lobe then gets the samples.
     /// - `MisHalf`: 1/2.
     ///
+    /// - `Lobe`: 1, less `LOBE_DEFENSIVE_SHARE` where there is a diffuse term.
+    ///
     /// RGB values are summed. `Mis` is `MisAlbedo`, the best of the three on the figure
     /// scenes (docs/accuracy.md).
     pub fn lobe_probability(&self, cos_o: f32) -> f32 {
@@ -212,6 +221,7 @@ impl AshikhminShirley {
             specular / (specular + diffuse)
         };
         match self.sampling {
+            Sampling::Lobe if self.diffuse != Vec3::ZERO => 1.0 - LOBE_DEFENSIVE_SHARE,
             Sampling::Lobe => 1.0,
             Sampling::Cosine => 0.0,
             Sampling::MisHalf => 0.5,

@@ -20,7 +20,7 @@ pub use lambert::Lambert;
 use glam::{Vec2, Vec3};
 
 /// How directions are drawn at a hit on an Ashikhmin–Shirley surface. All are unbiased
-/// (each pdf is positive wherever the BRDF is); they differ in variance. The mixtures
+/// (each pdf is positive, in f32 too, wherever the BRDF is); they differ in variance. The mixtures
 /// differ only in the probability w of picking the lobe (see `AshikhminShirley`);
 /// docs/accuracy.md measures them, and `Mis` is the one that measured best.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -35,7 +35,9 @@ pub enum Sampling {
     MisFresnel,
     /// The mixture with w from the exact diffuse albedo against Schlick's F at the view.
     MisAlbedo,
-    /// Always the specular lobe.
+    /// The specular lobe; where the material has a diffuse term, a defensive tenth of the
+    /// samples from the cosine distribution (`ashikhmin_shirley::LOBE_DEFENSIVE_SHARE`), without
+    /// which the diffuse light away from a narrow lobe is never sampled.
     Lobe,
     /// Always the cosine distribution.
     Cosine,

@@ -7,7 +7,8 @@ use lobe::albedo::directional_albedo;
 use lobe::brdf::{Lobe, Material, Sampling};
 use rand::Rng;
 
-const STRATEGIES: [Sampling; 3] = [Sampling::Mis, Sampling::Lobe, Sampling::Cosine];
+const STRATEGIES: [Sampling; 6] =
+    [Sampling::Mis, Sampling::MisHalf, Sampling::MisFresnel, Sampling::MisAlbedo, Sampling::Lobe, Sampling::Cosine];
 
 /// A sample's value and pdf are `f` and `pdf` at its direction, its weight is f·cos/pdf, and
 /// its lobe is the one the mixture picked.
@@ -42,7 +43,12 @@ fn samples_agree_with_f_and_pdf() {
                 drawn[(s.lobe == Lobe::Diffuse) as usize] += 1;
             }
             let expect_specular = matches!(m, Material::AshikhminShirley(_)) && sampling != Sampling::Cosine;
-            let expect_diffuse = matches!(m, Material::Lambert(_)) || sampling != Sampling::Lobe;
+            // Cosine samples wherever the strategy's w < 1: always for Lambert, and on a diffuse
+            // substrate under every strategy (the lobe's keeps a defensive share).
+            let expect_diffuse = match m {
+                Material::AshikhminShirley(a) => a.rd() != Vec3::ZERO || sampling == Sampling::Cosine,
+                Material::Lambert(_) => true,
+            };
             assert_eq!(
                 (drawn[0] > 0, drawn[1] > 0),
                 (expect_specular, expect_diffuse),
@@ -54,31 +60,30 @@ fn samples_agree_with_f_and_pdf() {
 
 /// The mean weight of 10⁶ samples estimates the directional albedo, which the quadrature
 /// gives independently. Allowed: 5 standard errors of the mean (estimated from the samples'
-/// own variance) plus the quadrature's error estimate.
-///
-/// Each strategy is checked where its variance is finite in practice. The lobe strategy is
-/// unbiased on any material (its pdf is positive wherever f is), but on a diffuse substrate
-/// under a narrow lobe the directions that carry the diffuse term have pdf ~ cos^400 θh,
-/// e.g. 1e-25 at 30° off the lobe: never drawn in 10⁶ samples, so the sample mean falls
-/// short with overwhelming probability. That failure is shown here as a fact, not hidden.
+/// own variance) plus the quadrature's error estimate. Every strategy on every material: the
+/// lobe strategy, on the polished dielectric's diffuse substrate under its nu = 400 lobe, gave
+/// 0.39 of the albedo at 75° before it kept a defensive share of cosine samples (its density
+/// had underflowed to 0 where the diffuse term's directions are).
 #[test]
 fn every_strategy_is_an_unbiased_estimator_of_the_albedo() {
-    use Sampling::{Cosine, Lobe, Mis};
-    let all: &[Sampling] = &[Mis, Lobe, Cosine];
     let polished = ashikhmin_shirley(0.05, 0.8, 400.0, 400.0);
-    let cases: [(Material, f64, &[Sampling]); 7] = [
-        (polished, 0.0, &[Mis, Cosine]),
-        (polished, 75.0, &[Mis, Cosine]),
-        (ashikhmin_shirley(0.5, 0.5, 1.0, 3.0), 45.0, all),
-        (ashikhmin_shirley(0.9, 0.0, 10.0, 100.0), 85.0, all),
-        (ashikhmin_shirley(0.9, 0.0, 1e4, 10.0), 30.0, &[Mis, Lobe]),
-        (ashikhmin_shirley(0.2, 1.0, 0.0, 0.0), 30.0, all),
-        (lambert(0.6), 50.0, all),
+    let cases: [(Material, f64); 7] = [
+        (polished, 0.0),
+        (polished, 75.0),
+        (ashikhmin_shirley(0.5, 0.5, 1.0, 3.0), 45.0),
+        (ashikhmin_shirley(0.9, 0.0, 10.0, 100.0), 85.0),
+        (ashikhmin_shirley(0.9, 0.0, 1e4, 10.0), 30.0),
+        (ashikhmin_shirley(0.2, 1.0, 0.0, 0.0), 30.0),
+        (lambert(0.6), 50.0),
     ];
-    for (k, (m, theta, strategies)) in cases.into_iter().enumerate() {
+    for (k, (m, theta)) in cases.into_iter().enumerate() {
         let wo = view(theta, 20.0);
         let truth = directional_albedo(&m, wo);
-        for (j, &sampling) in strategies.iter().enumerate() {
+        for (j, (_, sampling)) in Sampling::ALL.into_iter().enumerate() {
+            // Cosine samples of a lobe of 10^4 are too rare to converge in 10^6 (fig. 1's failure).
+            if sampling == Sampling::Cosine && k == 4 {
+                continue;
+            }
             let (mean, std_error) = mean_weight(&m, wo, sampling, 1000 + 10 * k as u64 + j as u64);
             let allowed = 5.0 * std_error + DVec3::splat(truth.error + 1e-6);
             assert!(
@@ -87,10 +92,6 @@ fn every_strategy_is_an_unbiased_estimator_of_the_albedo() {
             );
         }
     }
-    // The lobe strategy on the polished dielectric misses most of its diffuse energy.
-    let wo = view(75.0, 20.0);
-    let (mean, _) = mean_weight(&polished, wo, Lobe, 999);
-    assert!(mean.x < 0.5 * directional_albedo(&polished, wo).value.x, "{mean}");
 }
 
 /// The sample mean of the weight over 10⁶ samples (a failed sample weighs 0), and its
