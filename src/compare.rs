@@ -1,4 +1,5 @@
-//! Comparing a render against a reference by statistics, as Mitsuba 3's render tests do.
+//! Comparing a render against a reference by statistics, as Mitsuba 3's render tests do, with
+//! rules that also see a bias confined to part of the image.
 //!
 //! With the reference's per-sample variance, each pixel and channel gets the two-sample
 //! z = (a − b) / sqrt(var_a / spp_a + var_b / spp_b + floor²), where var_b is the reference's
@@ -6,10 +7,20 @@
 //! variance layer: a rare event such as a caustic's firefly, caught in the test image but
 //! missed by the reference's estimate, then reports itself), and the floor is
 //! `Z_FLOOR_ABS + Z_FLOOR_REL · |b|` (a pixel that never saw a rare event reports zero
-//! variance). The per-value level is Šidák-corrected so the whole image wrongly fails with
-//! probability 0.01; the image passes when at least 99.75 % of its pixels pass and the
-//! mean-bias z-score of each channel, Σ(a − b) / sqrt(Σ se²), is within the level
-//! Šidák-corrected over the three channels.
+//! variance). The image passes when all three hold, each at level α = 0.01:
+//!
+//! - **Count**: the pixels with a channel past the per-pixel level (Šidák over the three
+//!   channels, so a correct pixel fails with probability 0.01) are no more than the 99th
+//!   percentile of Binomial(pixels, 0.01). A bias spread over many pixels shows here.
+//! - **Blocks**: at every scale of 2, 4, 8, … pixels up to the image's size, the image is cut
+//!   into square blocks, and each block's summed difference is z-tested against its summed
+//!   variance, Šidák-corrected over every block and channel of every scale. A bias confined to
+//!   a patch (a pole, a seam, a silhouette) shows at the scale of the patch; a single pixel
+//!   wrong by more than about twice the Šidák level shows at the smallest.
+//! - **Bias**: the mean difference of each channel over the whole image, Šidák over three.
+//!
+//! The earlier rule (≥ 99.75 % of pixels within the per-pixel Šidák level) let 0.25 % of the
+//! pixels be arbitrarily wrong: 160 pixels of the fig2 reference shifted by +4.5σ passed.
 
 use crate::image::{Image, rel_mse};
 use glam::{DVec3, Vec3};
@@ -17,15 +28,25 @@ use statrs::distribution::{ContinuousCDF, Normal};
 
 pub const Z_FLOOR_ABS: f64 = 1e-4;
 pub const Z_FLOOR_REL: f64 = 1e-3;
-pub const PIXEL_PASS_FRACTION: f64 = 0.9975;
+/// The level of each of the three rules.
 const ALPHA: f64 = 0.01;
+/// The smallest block side of the block rule.
+const BLOCK_MIN: usize = 2;
 
 #[derive(Clone, Debug)]
 pub struct ZTest {
     pub spp: u32,
-    pub threshold: f64,
     pub pixels: usize,
+    /// The per-pixel level of the count rule, and how many pixels passed it.
+    pub pixel_threshold: f64,
     pub pixels_passed: usize,
+    /// The count rule's allowance: the most pixels that may fail `pixel_threshold`.
+    pub pixels_allowed_to_fail: usize,
+    /// The block rule: the largest |z| of any block, where it was, and the level.
+    pub block_z: f64,
+    pub block_side: usize,
+    pub block_at: (usize, usize),
+    pub block_threshold: f64,
     pub bias_z: DVec3,
     pub bias_threshold: f64,
 }
@@ -34,8 +55,17 @@ impl ZTest {
     pub fn fraction_passed(&self) -> f64 {
         self.pixels_passed as f64 / self.pixels as f64
     }
+    pub fn count_passed(&self) -> bool {
+        self.pixels - self.pixels_passed <= self.pixels_allowed_to_fail
+    }
+    pub fn blocks_passed(&self) -> bool {
+        self.block_z <= self.block_threshold
+    }
+    pub fn bias_passed(&self) -> bool {
+        self.bias_z.abs().max_element() <= self.bias_threshold
+    }
     pub fn passed(&self) -> bool {
-        self.fraction_passed() >= PIXEL_PASS_FRACTION && self.bias_z.abs().max_element() <= self.bias_threshold
+        self.count_passed() && self.blocks_passed() && self.bias_passed()
     }
 }
 
@@ -125,28 +155,72 @@ pub fn compare(a: &Image, b: &Image, noise: Option<Noise>) -> Result<Comparison,
     })
 }
 
+/// The 99th percentile of Binomial(n, p): the count rule's allowance.
+fn binomial_quantile(n: usize, p: f64) -> usize {
+    use statrs::distribution::{Binomial, DiscreteCDF};
+    Binomial::new(p, n as u64).map_or(n, |b| b.inverse_cdf(1.0 - ALPHA) as usize)
+}
+
 fn z_test(a: &Image, b: &Image, noise: Noise) -> ZTest {
-    let threshold = sidak_z(ALPHA, 3 * a.rgb.len());
-    let (mut passed, mut bias, mut bias_var) = (0, DVec3::ZERO, DVec3::ZERO);
+    let pixel_threshold = sidak_z(ALPHA, 3);
+    let n = a.rgb.len();
+    // Per pixel: the difference and its variance, floored; a non-finite test value fails its
+    // pixel and adds nothing to the sums.
+    let mut diff = vec![DVec3::ZERO; n];
+    let mut var = vec![DVec3::ZERO; n];
+    let mut passed = 0;
     for (i, (pa, pb)) in a.rgb.iter().zip(&b.rgb).enumerate() {
         let f = floor(*pb);
-        let var = noise.variance(i) + f * f;
+        var[i] = noise.variance(i) + f * f;
         let d = (*pa - *pb).as_dvec3();
-        let z = d / var.map(f64::sqrt);
-        passed += (z.is_finite() && z.abs().max_element() <= threshold) as usize;
+        let z = d / var[i].map(f64::sqrt);
+        passed += (z.is_finite() && z.abs().max_element() <= pixel_threshold) as usize;
         if pa.is_finite() {
-            bias += d;
-            bias_var += var;
+            diff[i] = d;
+        } else {
+            var[i] = DVec3::ZERO;
+        }
+    }
+    let (bias, bias_var) = (diff.iter().sum::<DVec3>(), var.iter().sum::<DVec3>());
+    let blocks =
+        block_sides(a.width, a.height).map(|side| a.width.div_ceil(side) * a.height.div_ceil(side)).sum::<usize>();
+    let block_threshold = sidak_z(ALPHA, 3 * blocks.max(1));
+    let (mut block_z, mut block_side, mut block_at) = (0.0f64, 0, (0, 0));
+    for side in block_sides(a.width, a.height) {
+        for by in (0..a.height).step_by(side) {
+            for bx in (0..a.width).step_by(side) {
+                let (mut d, mut v) = (DVec3::ZERO, DVec3::ZERO);
+                for y in by..(by + side).min(a.height) {
+                    for x in bx..(bx + side).min(a.width) {
+                        d += diff[y * a.width + x];
+                        v += var[y * a.width + x];
+                    }
+                }
+                let z = (d / v.map(f64::sqrt)).abs().max_element();
+                if z > block_z || z.is_nan() {
+                    (block_z, block_side, block_at) = (if z.is_nan() { f64::INFINITY } else { z }, side, (bx, by));
+                }
+            }
         }
     }
     ZTest {
         spp: noise.test_spp,
-        threshold,
-        pixels: a.rgb.len(),
+        pixels: n,
+        pixel_threshold,
         pixels_passed: passed,
+        pixels_allowed_to_fail: binomial_quantile(n, ALPHA),
+        block_z,
+        block_side,
+        block_at,
+        block_threshold,
         bias_z: bias / bias_var.map(f64::sqrt),
         bias_threshold: sidak_z(ALPHA, 3),
     }
+}
+
+/// The block rule's sides: 2, 4, 8, … while a block fits in the image's smaller side.
+fn block_sides(width: usize, height: usize) -> impl Iterator<Item = usize> {
+    std::iter::successors(Some(BLOCK_MIN), |s| Some(2 * s)).take_while(move |&s| s <= width.min(height))
 }
 
 /// A false-colour picture of the error: |z| / threshold (with a variance) or the relative

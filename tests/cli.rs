@@ -275,7 +275,8 @@ fn compare_passes_an_image_against_itself_and_fails_a_different_one() {
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert_eq!(o.status.code(), Some(0), "{out}{}", stderr(&o));
     assert!(out.lines().last().unwrap().starts_with("PASS"), "{out}");
-    assert!(out.contains("z-test      1024 of 1024 pixels"), "{out}");
+    assert!(out.contains("pixels      1024 of 1024 within"), "{out}");
+    assert!(out.contains("blocks      largest |z| 0.00"), "{out}");
     assert!(image::open(&diff).is_ok());
     let o = lobe(&["compare", &reference("furnace"), &reference("direct")]);
     let out = String::from_utf8_lossy(&o.stdout).into_owned();

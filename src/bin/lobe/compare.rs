@@ -59,13 +59,22 @@ pub fn run(args: CompareArgs) -> Result<bool> {
     out!("non-finite  A {} B {}", c.nonfinite_a, c.nonfinite_b);
     if let Some(z) = &c.z {
         out!(
-            "z-test      {} of {} pixels within |z| <= {:.2} ({:.2} %, need {:.2} %) at {} spp",
+            "pixels      {} of {} within |z| <= {:.2}: {} failed, at most {} may at {} spp",
             z.pixels_passed,
             z.pixels,
-            z.threshold,
-            100.0 * z.fraction_passed(),
-            100.0 * lobe::compare::PIXEL_PASS_FRACTION,
+            z.pixel_threshold,
+            z.pixels - z.pixels_passed,
+            z.pixels_allowed_to_fail,
             z.spp
+        );
+        out!(
+            "blocks      largest |z| {:.2}, the {}×{} block at ({}, {}) (need <= {:.2})",
+            z.block_z,
+            z.block_side,
+            z.block_side,
+            z.block_at.0,
+            z.block_at.1,
+            z.block_threshold
         );
         out!("mean bias z {} (need |z| <= {:.2})", rgb(z.bias_z), z.bias_threshold);
     }
