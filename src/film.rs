@@ -200,3 +200,50 @@ fn add_bands<T: Copy + Send + std::ops::AddAssign>(
         }
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The film's per-sample variance, from its running sums over passes, against the direct
+    /// two-pass computation Σ(x − x̄)² / (n − 1) over the same samples; and its mean.
+    #[test]
+    fn variance_and_mean_match_a_direct_computation() {
+        let (width, height) = (3, 2);
+        let value = |pixel: usize, k: usize| {
+            let x = ((pixel * 7 + k * 13) % 11) as f64 * 0.37 + pixel as f64;
+            DVec3::new(x, 2.0 * x * x, 1e3 + (k % 3) as f64)
+        };
+        let mut film = Film::new(width, height, false);
+        let mut k = 0;
+        for pass in [1, 2, 4, 3] {
+            let mut tile = Tile::new(0, 0, width, height, false);
+            for _ in 0..pass {
+                for (pixel, sums) in tile.sums.iter_mut().enumerate() {
+                    let r = value(pixel, k);
+                    *sums += PixelSums { radiance: r, radiance2: r * r };
+                }
+                k += 1;
+            }
+            film.add_pass(&[tile], pass);
+        }
+        assert_eq!(film.spp as usize, k);
+        let (mean, variance) = (film.mean(), film.variance());
+        for pixel in 0..(width * height) as usize {
+            let samples: Vec<DVec3> = (0..k).map(|k| value(pixel, k)).collect();
+            let m = samples.iter().sum::<DVec3>() / k as f64;
+            let v = samples.iter().map(|x| (*x - m) * (*x - m)).sum::<DVec3>() / (k - 1) as f64;
+            assert!(
+                (mean[pixel].as_dvec3() - m).abs().cmple(m.abs() * 1e-6).all(),
+                "{pixel}: {} against {m}",
+                mean[pixel]
+            );
+            // The third channel's spread (1e3 ± 1) is what the sums' cancellation costs most.
+            assert!(
+                (variance[pixel].as_dvec3() - v).abs().cmple(v.abs() * 1e-5 + DVec3::splat(1e-6)).all(),
+                "{pixel}: {} against {v}",
+                variance[pixel]
+            );
+        }
+    }
+}

@@ -4,17 +4,38 @@ use crate::image::Image;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 
+/// The temporary file `write_atomically` is writing, if any, for `remove_partial`.
+static IN_FLIGHT: std::sync::Mutex<Option<PathBuf>> = std::sync::Mutex::new(None);
+
 /// Calls `write` with a temporary path beside `path`, then renames it into place. On any
 /// error the temporary file is removed and `path` is left as it was.
 pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = temporary_path(path);
+    set_in_flight(Some(tmp.clone()));
     let result = write(&tmp).and_then(|()| {
         std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} into place", path.display()))
     });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    set_in_flight(None);
     result
+}
+
+fn set_in_flight(tmp: Option<PathBuf>) {
+    if let Ok(mut in_flight) = IN_FLIGHT.lock() {
+        *in_flight = tmp;
+    }
+}
+
+/// Removes the temporary file being written, if any: for a process about to exit mid-write
+/// (a second Ctrl-C), so that it leaves no half-written file behind.
+pub fn remove_partial() {
+    if let Ok(in_flight) = IN_FLIGHT.lock()
+        && let Some(tmp) = in_flight.as_ref()
+    {
+        let _ = std::fs::remove_file(tmp);
+    }
 }
 
 fn temporary_path(path: &Path) -> PathBuf {

@@ -347,3 +347,93 @@ fn bench_reports_every_figure_and_dumps_rays() {
     assert_eq!(size("cornell.rays.f32"), r["incoherent"]["rays"].as_u64().unwrap() * 7 * 4);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Runs lobe with `args`, killing it if it is still running after `limit`: a render that does
+/// not stop when it should fails its test instead of hanging the suite. `signals` are sent to
+/// it, each after its delay from the start.
+fn lobe_within(args: &[&str], limit: std::time::Duration, signals: &[(f64, &str)]) -> (Output, std::time::Duration) {
+    use std::time::{Duration, Instant};
+    let start = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_lobe"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("lobe runs");
+    let mut pending = signals.to_vec();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            child.kill().unwrap();
+            break;
+        }
+        if let Some(&(at, signal)) = pending.first()
+            && start.elapsed() >= Duration::from_secs_f64(at)
+        {
+            Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+            pending.remove(0);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let elapsed = start.elapsed();
+    (child.wait_with_output().unwrap(), elapsed)
+}
+
+/// An output that cannot be written is refused before the render: with a hundred million
+/// samples a pixel asked for, lobe still answers within a second (the check used to be able
+/// to wait for the render; moved after it, this test runs into its time limit).
+#[test]
+fn a_bad_output_is_refused_before_a_long_render() {
+    let dir = scratch("bad-output");
+    std::fs::write(dir.join("s.toml"), SCENE).unwrap();
+    let scene = dir.join("s.toml");
+    let bad = dir.join("missing").join("out.exr");
+    let args = ["render", scene.to_str().unwrap(), "-o", bad.to_str().unwrap(), "--spp", "100000000"];
+    let (o, elapsed) = lobe_within(&args, std::time::Duration::from_secs(20), &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    assert!(elapsed.as_secs_f64() < 1.0, "took {elapsed:?}");
+}
+
+/// `--time-limit` stops a render that would take hours at a sample boundary near the limit,
+/// writes what it has (its `spp` attribute says how much) and exits 1 saying so.
+#[test]
+fn the_time_limit_stops_the_render_and_keeps_what_it_did() {
+    let dir = scratch("time-limit");
+    std::fs::write(dir.join("s.toml"), SCENE).unwrap();
+    let (scene, out) = (dir.join("s.toml"), dir.join("out.exr"));
+    let args =
+        ["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--spp", "100000000", "--time-limit", "1"];
+    let (o, elapsed) = lobe_within(&args, std::time::Duration::from_secs(30), &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the time limit stopped the render at"), "{}", stderr(&o));
+    assert!(elapsed.as_secs_f64() < 10.0, "took {elapsed:?}");
+    let image = lobe::output::read_image(&out).unwrap();
+    assert!(image.spp.is_some_and(|n| n > 0 && n < 100_000_000), "{:?}", image.spp);
+}
+
+/// The first Ctrl-C finishes the samples under way and writes them; a second one exits at
+/// once, with code 130 and no file (not even a temporary one).
+#[test]
+fn a_second_interrupt_exits_at_once_without_writing() {
+    let dir = scratch("interrupt");
+    std::fs::write(dir.join("s.toml"), SCENE).unwrap();
+    let (scene, out) = (dir.join("s.toml"), dir.join("out.exr"));
+    // Wide enough that a pass of samples takes longer than the signals' spacing.
+    let args = [
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--spp",
+        "100000000",
+        "-D",
+        "film.width=1024",
+        "-D",
+        "film.height=1024",
+    ];
+    let (o, _) = lobe_within(&args, std::time::Duration::from_secs(30), &[(1.5, "-INT"), (1.505, "-INT")]);
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted again"), "{}", stderr(&o));
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["s.toml"], "no image, no temporary file");
+}

@@ -158,6 +158,7 @@ fn watch_for_ctrl_c() -> &'static std::sync::atomic::AtomicBool {
     let installed = ctrlc::set_handler(|| {
         if INTERRUPTED.swap(true, Ordering::SeqCst) {
             eprintln!("\nlobe: interrupted again; exiting now without writing");
+            output::remove_partial();
             std::process::exit(130);
         }
         eprintln!(
