@@ -43,7 +43,7 @@ def chart(runs, path):
                 r = ratio(v)
                 if r is not None:
                     lines.setdefault(f"{scene['scene']} {v['variant']}", []).append((k, r))
-    width, height, left, right, top, bottom = 900, 460, 60, 170, 30, 120
+    width, height, left, right, top, bottom = 980, 460, 60, 170, 30, 120
     lo, hi = 0.0, max(1.6, max(r for pts in lines.values() for _, r in pts) * 1.05)
     x = lambda k: left + (width - left - right) * k / max(1, len(runs) - 1)
     y = lambda r: top + (height - top - bottom) * (hi - r) / (hi - lo)
@@ -57,7 +57,8 @@ def chart(runs, path):
             out.append(f'<line x1="{left}" x2="{width - right}" y1="{y(tick):.1f}" y2="{y(tick):.1f}" stroke="{colour}"/>')
             out.append(f'<text x="{left - 8}" y="{y(tick) + 4:.1f}" text-anchor="end">{tick:.2f}</text>')
     for k, run in enumerate(runs):
-        label = run["when"].replace("T", " ")
+        # The host's vectors set Mitsuba's width (8 lanes on AVX2, 16 on AVX-512).
+        label = run["when"].replace("T", " ") + (" (AVX-512)" if "avx512" in run.get("cpu", "") else "")
         out.append(f'<text transform="translate({x(k) + 4:.1f},{height - bottom + 12}) rotate(45)">{label}</text>')
     for i, (name, pts) in enumerate(sorted(lines.items())):
         colour = colours[i % len(colours)]
