@@ -33,6 +33,14 @@ const ALPHA: f64 = 0.01;
 /// The smallest block side of the block rule.
 const BLOCK_MIN: usize = 2;
 
+/// A square block of pixels: its top-left pixel and its side.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Block {
+    pub x: usize,
+    pub y: usize,
+    pub side: usize,
+}
+
 #[derive(Clone, Debug)]
 pub struct ZTest {
     pub spp: u32,
@@ -42,10 +50,9 @@ pub struct ZTest {
     pub pixels_passed: usize,
     /// The count rule's allowance: the most pixels that may fail `pixel_threshold`.
     pub pixels_allowed_to_fail: usize,
-    /// The block rule: the largest |z| of any block, where it was, and the level.
+    /// The block rule: the largest |z| of any block, which block it was, and the level.
     pub block_z: f64,
-    pub block_side: usize,
-    pub block_at: (usize, usize),
+    pub worst_block: Block,
     pub block_threshold: f64,
     pub bias_z: DVec3,
     pub bias_threshold: f64,
@@ -185,7 +192,7 @@ fn z_test(a: &Image, b: &Image, noise: Noise) -> ZTest {
     let blocks =
         block_sides(a.width, a.height).map(|side| a.width.div_ceil(side) * a.height.div_ceil(side)).sum::<usize>();
     let block_threshold = sidak_z(ALPHA, 3 * blocks.max(1));
-    let (mut block_z, mut block_side, mut block_at) = (0.0f64, 0, (0, 0));
+    let (mut block_z, mut worst_block) = (0.0f64, Block::default());
     for side in block_sides(a.width, a.height) {
         for by in (0..a.height).step_by(side) {
             for bx in (0..a.width).step_by(side) {
@@ -198,7 +205,8 @@ fn z_test(a: &Image, b: &Image, noise: Noise) -> ZTest {
                 }
                 let z = (d / v.map(f64::sqrt)).abs().max_element();
                 if z > block_z || z.is_nan() {
-                    (block_z, block_side, block_at) = (if z.is_nan() { f64::INFINITY } else { z }, side, (bx, by));
+                    block_z = if z.is_nan() { f64::INFINITY } else { z };
+                    worst_block = Block { x: bx, y: by, side };
                 }
             }
         }
@@ -210,8 +218,7 @@ fn z_test(a: &Image, b: &Image, noise: Noise) -> ZTest {
         pixels_passed: passed,
         pixels_allowed_to_fail: binomial_quantile(n, ALPHA),
         block_z,
-        block_side,
-        block_at,
+        worst_block,
         block_threshold,
         bias_z: bias / bias_var.map(f64::sqrt),
         bias_threshold: sidak_z(ALPHA, 3),

@@ -70,10 +70,10 @@ pub fn run(args: CompareArgs) -> Result<bool> {
         out!(
             "blocks      largest |z| {:.2}, the {}×{} block at ({}, {}) (need <= {:.2})",
             z.block_z,
-            z.block_side,
-            z.block_side,
-            z.block_at.0,
-            z.block_at.1,
+            z.worst_block.side,
+            z.worst_block.side,
+            z.worst_block.x,
+            z.worst_block.y,
             z.block_threshold
         );
         out!("mean bias z {} (need |z| <= {:.2})", rgb(z.bias_z), z.bias_threshold);
