@@ -144,9 +144,13 @@ pub struct EnvironmentSample {
     pub pdf: f32,
 }
 
+/// The lat-long coordinates of the unit direction `d`. θ is atan2 of the distance from the
+/// axis and the height, where acos(d.y) lost its digits near the poles (at θ ~ 3e-4 it was
+/// 30 % off, and a sample's pdf there disagreed with `pdf` at its own direction).
 pub fn direction_to_latlong(d: Vec3) -> Vec2 {
     let phi = d.z.atan2(d.x).rem_euclid(TAU);
-    Vec2::new(phi / TAU, d.y.clamp(-1.0, 1.0).acos() / PI)
+    let theta = (d.x * d.x + d.z * d.z).sqrt().atan2(d.y);
+    Vec2::new(phi / TAU, theta / PI)
 }
 
 pub fn latlong_to_direction(uv: Vec2) -> Vec3 {
