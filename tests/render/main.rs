@@ -2,6 +2,7 @@
 //! lighting (a quadrature over the light), determinism, and the scene loader's errors.
 
 mod direct;
+mod emitters;
 mod environment;
 mod furnace;
 mod loading;
