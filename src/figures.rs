@@ -131,9 +131,10 @@ pub const REFERENCES: &[Reference] = &[
     },
 ];
 
-/// Loads a figure or reference scene with its `defines`, then `overrides`' settings.
-pub fn load(path: &str, text: &str, defines: &[&str], overrides: Overrides) -> Result<Scene> {
-    let overrides = Overrides { defines: parse_defines(defines)?, ..overrides };
+/// Loads a figure or reference scene with its `defines` (before any `overrides` brings), then
+/// `overrides`' settings.
+pub fn load(path: &str, text: &str, defines: &[&str], mut overrides: Overrides) -> Result<Scene> {
+    overrides.defines.splice(0..0, parse_defines(defines)?);
     Scene::parse(text, Path::new(path), &overrides).with_context(|| format!("loading {path}"))
 }
 

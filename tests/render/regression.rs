@@ -82,9 +82,9 @@ fn every_reference_is_matched() {
 #[test]
 fn every_reference_is_matched_at_twenty_seeds() {
     let mut failed = Vec::new();
-    for seed in 1..=20 {
-        for r in REFERENCES {
-            let (_, reference) = reference(r.name);
+    for r in REFERENCES {
+        let (_, reference) = reference(r.name);
+        for seed in 1..=20 {
             let c = judge(&image_of(&r.scene(SPP, seed).unwrap(), 1.0), &reference);
             if !passes(&c) {
                 failed.push(format!("seed {seed}, {}: {:?}", r.name, c.z));
