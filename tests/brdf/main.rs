@@ -1,5 +1,6 @@
 //! The paper's claims about the BRDF, each shown by a test with its threshold beside it.
 
+mod albedo;
 mod chi2;
 mod claims;
 mod energy;
