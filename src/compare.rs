@@ -278,6 +278,44 @@ mod tests {
         assert!((c.rmse.x - 0.01).abs() < 1e-6);
     }
 
+    /// Two independent renders of equal spp: their difference has the variance of both, and
+    /// a rule that forgot the reference's share would call half their pixels failures.
+    /// Gaussian noise of σ = 0.1 around 0.5 per pixel, from a fixed seed.
+    #[test]
+    fn two_renders_of_equal_spp_pass_with_both_variances_counted() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut noisy = || {
+            let gauss = |rng: &mut rand_pcg::Pcg64| {
+                let (u1, u2): (f64, f64) = (rng.random(), rng.random());
+                ((-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32
+            };
+            image((0..4096).map(|_| Vec3::new(gauss(&mut rng), gauss(&mut rng), gauss(&mut rng)) * 0.1 + 0.5).collect())
+        };
+        let (a, b) = (noisy(), noisy());
+        // Variance layers give the per-sample variance; 16 samples of σ² = 0.16 make σ = 0.1.
+        let var = vec![Vec3::splat(0.16); 4096];
+        let noise =
+            Noise { reference_variance: &var, reference_spp: Some(16), test_variance: Some(&var), test_spp: 16 };
+        let c = compare(&a, &b, Some(noise)).unwrap();
+        assert!(c.passed(), "{:?}", c.z);
+        // Each pixel fails with probability 0.01 (Šidák over its three channels): 41 ± 6.4 of
+        // 4096 are expected to; 0.98 and 1 are each 6σ of that away.
+        let fraction = c.z.as_ref().unwrap().fraction_passed();
+        assert!(fraction > 0.98 && fraction < 1.0, "{:?}", c.z);
+    }
+
+    #[test]
+    fn a_variance_of_the_wrong_size_is_refused() {
+        let b = image(vec![Vec3::splat(0.5); 10]);
+        let short = vec![Vec3::splat(0.04); 9];
+        let full = vec![Vec3::splat(0.04); 10];
+        for (reference_variance, test_variance) in [(&short, None), (&full, Some(&short[..]))] {
+            let noise = Noise { reference_variance, reference_spp: None, test_variance, test_spp: 16 };
+            assert!(compare(&b, &b, Some(noise)).is_err());
+        }
+    }
+
     #[test]
     fn sidak_quantiles() {
         assert!((sidak_z(0.01, 1) - 2.5758).abs() < 1e-3);
