@@ -8,7 +8,7 @@ mod settings;
 pub use settings::{Define, Overrides, Settings, check_resolution, parse_define, parse_defines};
 
 use crate::accel::{Accel, Vertices};
-use crate::brdf::{AshikhminShirley, Lambert, Material, Sampling};
+use crate::brdf::{AshikhminShirley, Lambert, Material};
 use crate::geometry::{Primitive, bounds_of};
 use crate::lights::{AreaLight, Environment, Lights};
 use anyhow::{Context, Result, anyhow, bail};
@@ -166,10 +166,9 @@ impl Builder {
         // A constant environment is left to BRDF sampling, which draws directions toward it as
         // a light sample would have to, in proportion to f·cos (exactly so for Lambert), where
         // a light sample, uniform over the sphere, spent half its draws below the surface and a
-        // share of every pixel's samples taken from the other lights. Not with the lobe-only
-        // strategy: its density vanishes away from the lobe where a diffuse term does not.
-        let sample_environment =
-            !matches!(environment, Some(Environment::Constant(_))) || settings.sampling == Sampling::Lobe;
+        // share of every pixel's samples taken from the other lights. Every strategy's density
+        // is positive wherever f is (the lobe strategy's by its defensive cosine share).
+        let sample_environment = !matches!(environment, Some(Environment::Constant(_)));
         let lights = Lights::new(area, environment, radius, sample_environment);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
         Scene {

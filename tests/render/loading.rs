@@ -164,15 +164,16 @@ fn an_environment_map_matches_the_constant_it_equals() {
     assert!(a > 0.1);
 }
 
-/// A constant environment is left to BRDF sampling (no light-sample density toward it) but
-/// under the lobe-only strategy; an environment map always takes light samples.
+/// A constant environment is left to BRDF sampling (no light-sample density toward it) under
+/// every strategy, the lobe's included since its defensive cosine share; an environment map
+/// always takes light samples.
 #[test]
-fn a_constant_environment_takes_light_samples_only_under_the_lobe_strategy() {
+fn only_an_environment_map_takes_light_samples() {
     let dir = temp_dir("env-sampling");
     exr::prelude::write_rgb_file(dir.join("half.exr"), 8, 4, |_, _| (0.5f32, 0.5f32, 0.5f32)).unwrap();
     let mapped = SMALL.replace("radiance = 0.2\n[materials.a]", "radiance = 0.2\nmap = \"half.exr\"\n[materials.a]");
     for (text, sampling, light_sampled) in
-        [(SMALL, "mis", false), (SMALL, "cosine", false), (SMALL, "lobe", true), (&mapped[..], "mis", true)]
+        [(SMALL, "mis", false), (SMALL, "cosine", false), (SMALL, "lobe", false), (&mapped[..], "mis", true)]
     {
         let overrides =
             lobe::scene::Overrides { sampling: Sampling::from_name(sampling), ..lobe::scene::Overrides::default() };
