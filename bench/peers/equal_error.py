@@ -39,7 +39,8 @@ MITSUBA_SAMPLERS = ["independent", "multijitter", "ldsampler"]
 LOBE_SAMPLERS = ["multijitter", "sobol", "independent"]
 # As `lobe bench` has them (src/bench.rs: SCENES, GLOSSY).
 VARIANTS = [("lambert", []), ("glossy", METAL)]
-SCENE_FILES = [("cornell", "cornell.toml"), ("spheres", "spheres.toml"), ("bunny", "bunny.toml"), ("big", "big.toml")]
+SCENE_FILES = [("cornell", "cornell.toml"), ("cornell-closed", "cornell-closed.toml"), ("spheres", "spheres.toml"),
+               ("bunny", "bunny.toml"), ("bunny-ground", "bunny-ground.toml"), ("big", "big.toml")]
 
 
 def rgb(path):

@@ -37,6 +37,18 @@ impl Bvh4 {
             count[i] =
                 if nodes2[i].is_leaf() { nodes2[i].prim_count } else { children(i).iter().map(|&c| count[c]).sum() };
         }
+        // A subtree may become one leaf only where each of its nodes passes the merge test
+        // against its children: a few large triangles, a room's walls, would otherwise share
+        // leaves as large as the room, which every ray then tests.
+        let mut mergeable = vec![true; nodes2.len()];
+        for &i in preorder.iter().rev() {
+            if !nodes2[i].is_leaf() {
+                let [a, b] = children(i);
+                let sum = nodes2[a].aabb().half_area() + nodes2[b].aabb().half_area();
+                mergeable[i] = mergeable[a] && mergeable[b] && nodes2[i].aabb().half_area() <= merge_area * sum;
+            }
+        }
+        let small_enough = |k: usize| count[k] as usize <= leaf_size && mergeable[k];
         let mut gathered = Vec::with_capacity(leaf_size);
         let mut make_leaf = |group: &[usize], leaf: &mut dyn FnMut(&[u32]) -> u32| {
             gathered.clear();
@@ -53,7 +65,7 @@ impl Bvh4 {
             }
             leaf(&gathered)
         };
-        if count[0] as usize <= leaf_size {
+        if small_enough(0) {
             return Bvh4 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0 };
         }
         // Small subtrees side by side share a leaf (first fit, largest first) when the union's
@@ -93,7 +105,7 @@ impl Bvh4 {
             // Open subtrees too big for a leaf, largest area first, while the children still
             // fit in four slots (skipping those whose opening would not).
             let (mut big, mut small): (Vec<usize>, Vec<usize>) =
-                children(i).into_iter().partition(|&k| count[k] as usize > leaf_size);
+                children(i).into_iter().partition(|&k| !small_enough(k));
             let mut leaves = pack(&small);
             let mut tried = Vec::new();
             loop {
@@ -105,7 +117,7 @@ impl Bvh4 {
                 let k = big2.swap_remove(at);
                 let mut small2 = small.clone();
                 for c in children(k) {
-                    if count[c] as usize > leaf_size { big2.push(c) } else { small2.push(c) }
+                    if small_enough(c) { small2.push(c) } else { big2.push(c) }
                 }
                 let leaves2 = pack(&small2);
                 if big2.len() + leaves2.len() > 4 {

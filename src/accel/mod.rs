@@ -431,11 +431,37 @@ mod tests {
                 blocked += shadow as u32;
             }
             assert!(hits > 400 && blocked == hits, "{triangles} triangles: {hits} hits");
-            assert!(
-                accel.quads.packets.len() < 7,
-                "the 7 quads of 3 groups share packets: {}",
-                accel.quads.packets.len()
-            );
+        }
+    }
+
+    /// A room of large triangles, each wall eight of them (a 2 × 2 grid of squares), more than
+    /// one leaf holds: each packet holds triangles of one wall. Before the merge test applied
+    /// to triangles, leaves took opposite walls together, as large as the room, and every ray
+    /// tested them (the closed Cornell box of OBJ walls: 7.9 of its 12 packets a ray).
+    #[test]
+    fn a_room_of_large_triangles_keeps_each_wall_to_its_own_packets() {
+        let mut prims = Vec::new();
+        for axis in 0..3 {
+            let (u, v) = (Vec3::AXES[(axis + 1) % 3], Vec3::AXES[(axis + 2) % 3]);
+            for side in [-1.0f32, 1.0] {
+                for (i, j) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+                    let c = Vec3::AXES[axis] * side - u - v + u * i + v * j;
+                    let [a, b, d, e] = [c, c + u, c + u + v, c + v];
+                    prims.extend([Primitive::Triangle([a, b, d]), Primitive::Triangle([a, d, e])]);
+                }
+            }
+        }
+        let Built { accel, .. } = Accel::build(&prims, &vec![0; prims.len()], Vertices::unshared(&prims));
+        let wall = |[a, b, c]: [Vec3; 3]| {
+            let centre = (a + b + c) / 3.0;
+            let axis = (0..3).max_by(|&i, &j| centre[i].abs().total_cmp(&centre[j].abs())).unwrap();
+            (axis, centre[axis] > 0.0)
+        };
+        let t = &accel.triangles;
+        for packet in &t.packets {
+            // Unused lanes repeat the last triangle, so all four lanes are real ones.
+            let packet: Vec<_> = (0..4).map(|lane| wall(packet.triangle(&t.positions, lane))).collect();
+            assert!(packet.iter().all(|w| *w == packet[0]), "a packet spans walls: {packet:?}");
         }
     }
 
@@ -470,8 +496,13 @@ mod tests {
             })
             .collect();
         for (prims, one_leaf) in [(walls, true), (scattered, false)] {
-            let Built { accel, order } = Accel::build(&prims, &vec![0; prims.len()], Vertices::default());
+            // Three groups, interleaved: quads of different groups share packets.
+            let groups: Vec<u32> = (0..prims.len() as u32).map(|i| i % 3).collect();
+            let Built { accel, order } = Accel::build(&prims, &groups, Vertices::default());
             assert_eq!(accel.quads.bvh.root & LEAF != 0, one_leaf, "root {:x}", accel.quads.bvh.root);
+            if one_leaf {
+                assert_eq!(accel.quads.packets.len(), prims.len().div_ceil(4), "the walls fill their packets");
+            }
             let mut hits = 0;
             for _ in 0..4000 {
                 let [a, b, c] =

@@ -88,14 +88,17 @@ impl Triangle4 {
     }
 }
 
-/// Mesh triangles merge whatever the areas: neighbours in a mesh are small beside the mesh,
-/// and merging by the heuristic alone measured no faster on the bunny and the 2M mesh while
-/// costing 2–4 bytes a triangle (fuller packets: 84 % against 79 %).
+/// Triangles merge by the heuristic's criterion, as quads do: a room of a few large triangles
+/// (the closed Cornell box of OBJ walls) had leaves as large as the room, and every ray tested
+/// 7.9 packets of its 12. With the criterion, and no subtree that fails it made one leaf
+/// (`Bvh4::collapse`), the box costs 1,330M instructions against 3,194M and the bunny 327.5M
+/// against 346.7M (callgrind, 128², 4 spp, 1 thread), for more bytes a triangle (the bunny's
+/// 32.6 → 50.0).
 impl Packet for Triangle4 {
     /// Two packets: against one, 17–19 % fewer bytes a triangle (fewer nodes) at the same
     /// speed (docs/steps.md).
     const LEAF_SIZE: usize = 8;
-    const MERGE_AREA: f32 = f32::INFINITY;
+    const MERGE_AREA: f32 = 1.0;
     /// A mesh is one group, so its packets almost never span two: a group per packet is about
     /// 1 byte a triangle instead of 4.
     const MIXES_GROUPS: bool = false;

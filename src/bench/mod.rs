@@ -26,8 +26,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// The benchmark scenes, under `scenes/bench/`: name and file.
-pub const SCENES: [(&str, &str); 4] =
-    [("cornell", "cornell.toml"), ("spheres", "spheres.toml"), ("bunny", "bunny.toml"), ("big", "big.toml")];
+pub const SCENES: [(&str, &str); 6] = [
+    ("cornell", "cornell.toml"),
+    ("cornell-closed", "cornell-closed.toml"),
+    ("spheres", "spheres.toml"),
+    ("bunny", "bunny.toml"),
+    ("bunny-ground", "bunny-ground.toml"),
+    ("big", "big.toml"),
+];
 
 /// The glossy variant of every bench scene: its `object` material becomes an anisotropic
 /// Ashikhmin–Shirley metal (Mitsuba llvm gets the same BRDF, bench/peers/ashikhmin_shirley.py;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct BenchArgs {
-    /// Only these scenes, comma-separated (cornell, spheres, bunny, big).
+    /// Only these scenes, comma-separated (cornell, cornell-closed, spheres, bunny, bunny-ground, big).
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
     /// Samples per pixel of the path-tracing runs, instead of the scenes' own (64).
