@@ -246,4 +246,16 @@ mod tests {
             );
         }
     }
+
+    /// The smallest counts: one sample has no variance (not 0/0), two have (a − b)² / 2.
+    #[test]
+    fn one_sample_has_no_variance_and_two_have_their_spread() {
+        let mut film = Film::new(1, 1, false);
+        for (r, spp, expected) in [(1.0, 1, 0.0), (3.0, 2, 2.0)] {
+            let mut tile = Tile::new(0, 0, 1, 1, false);
+            tile.sums[0] += PixelSums { radiance: DVec3::splat(r), radiance2: DVec3::splat(r * r) };
+            film.add_pass(&[tile], 1);
+            assert_eq!((film.spp, film.variance()[0]), (spp, Vec3::splat(expected)));
+        }
+    }
 }

@@ -190,3 +190,44 @@ translate = [3.0, 0.0, 0.0]
         assert!((n - expected).length() < 1e-5, "mesh at x = {x0}: {n} against {expected}");
     }
 }
+
+/// The AOV layers hold what the first hit saw, averaged over a pixel's samples: a wall of
+/// Rd = (0.2, 0.4, 0.6) facing the camera 4 away gives that albedo, the normal +z and a depth
+/// from 4 (the centre) to 4/cos of the corner ray's angle (~7.1° here: 4.031).
+#[test]
+fn the_aov_layers_hold_the_first_hit() {
+    let text = r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 10.0
+[film]
+width = 8
+height = 8
+[render]
+spp = 6
+[environment]
+radiance = 1.0
+[materials.wall]
+type = "lambert"
+rd = [0.2, 0.4, 0.6]
+[[shapes]]
+type = "quad"
+corner = [-5.0, -5.0, 0.0]
+edge1 = [10.0, 0.0, 0.0]
+edge2 = [0.0, 10.0, 0.0]
+material = "wall"
+"#;
+    let options = lobe::render::Options { threads: Some(2), aovs: true, ..Default::default() };
+    let film = lobe::render::render(&super::scene(text), options, &|_| ()).unwrap().film;
+    assert!(film.has_aovs());
+    let albedo = glam::Vec3::new(0.2, 0.4, 0.6);
+    for ((a, n), d) in film.albedo().iter().zip(film.normal()).zip(film.depth()) {
+        assert!((*a - albedo).abs().max_element() < 1e-6, "albedo {a}");
+        assert!((n - glam::Vec3::Z).abs().max_element() < 1e-6, "normal {n}");
+        assert!((4.0..4.032).contains(&d), "depth {d}");
+    }
+    // Every sample traces its camera ray and, 8 bounces at most, two rays a bounce.
+    let samples = 64 * 6;
+    assert!((samples..=samples * 18).contains(&film.rays), "{} rays", film.rays);
+}
