@@ -1,7 +1,7 @@
 //! Emitters: one-sided area lights (scene quads and emissive OBJ triangles) and the
 //! environment (constant, or a lat-long map importance-sampled by radiance × sin θ).
-//! One light is picked per shading point in proportion to its power; the scene decides
-//! whether the environment is among them (`Lights::new`).
+//! One light is picked per shading point in proportion to its power; a map is among them, a
+//! constant environment is left to BRDF sampling (`Lights::new` says why).
 
 use crate::distribution::{Bin, Distribution1D, Distribution2D, PointSample};
 use crate::geometry::{Hit, Primitive, Ray, quad_hit, quad_point, triangle_hit, triangle_point};
@@ -55,15 +55,18 @@ impl AreaLight {
 #[derive(Clone, Debug)]
 pub enum Environment {
     Constant(Vec3),
-    /// Lat-long: column x ↦ φ = 2πx/width around +y starting at +x toward +z; row y ↦
-    /// θ = πy/height from +y. Texels are scaled by `scale`.
-    Map {
-        width: usize,
-        height: usize,
-        texels: Vec<Vec3>,
-        scale: Vec3,
-        distribution: Distribution2D,
-    },
+    Map(EnvironmentMap),
+}
+
+/// Lat-long: column x ↦ φ = 2πx/width around +y starting at +x toward +z; row y ↦ θ = πy/height
+/// from +y. Texels are scaled by `scale`.
+#[derive(Clone, Debug)]
+pub struct EnvironmentMap {
+    width: usize,
+    height: usize,
+    texels: Vec<Vec3>,
+    scale: Vec3,
+    distribution: Distribution2D,
 }
 
 impl Environment {
@@ -75,19 +78,14 @@ impl Environment {
             .map(|(i, &t)| luminance(t * scale).max(0.0) * (PI * ((i / width) as f32 + 0.5) / height as f32).sin())
             .collect();
         let distribution = Distribution2D::new(&weights, width);
-        Environment::Map { width, height, texels, scale, distribution }
+        Environment::Map(EnvironmentMap { width, height, texels, scale, distribution })
     }
 
     /// Radiance arriving from direction `d` (unit, world space).
     pub fn radiance(&self, d: Vec3) -> Vec3 {
         match self {
             Environment::Constant(l) => *l,
-            Environment::Map { width, height, texels, scale, .. } => {
-                let uv = direction_to_latlong(d);
-                let x = ((uv.x * *width as f32) as usize).min(width - 1);
-                let y = ((uv.y * *height as f32) as usize).min(height - 1);
-                texels[y * width + x] * *scale
-            }
+            Environment::Map(m) => m.radiance(d),
         }
     }
 
@@ -95,49 +93,45 @@ impl Environment {
     pub fn mean_radiance(&self) -> Vec3 {
         match self {
             Environment::Constant(l) => *l,
-            Environment::Map { width, height, texels, scale, .. } => {
-                let mut sum = Vec3::ZERO;
-                for (i, t) in texels.iter().enumerate() {
-                    let theta = PI * ((i / width) as f32 + 0.5) / *height as f32;
-                    sum += *t * theta.sin();
-                }
-                sum * *scale * (PI / (2.0 * (*width * *height) as f32))
-            }
-        }
-    }
-
-    /// A direction toward the environment and its solid-angle density.
-    pub fn sample(&self, u: Vec2) -> EnvironmentSample {
-        match self {
-            Environment::Constant(_) => {
-                let z = 1.0 - 2.0 * u.y;
-                let r = (1.0 - z * z).max(0.0).sqrt();
-                let phi = TAU * u.x;
-                EnvironmentSample { wi: Vec3::new(r * phi.cos(), z, r * phi.sin()), pdf: 1.0 / (4.0 * PI) }
-            }
-            Environment::Map { distribution, .. } => {
-                let PointSample { p: uv, pdf: pdf_uv } = distribution.sample(u);
-                let sin_theta = (PI * uv.y).sin();
-                let pdf = if sin_theta > 0.0 { pdf_uv / (2.0 * PI * PI * sin_theta) } else { 0.0 };
-                EnvironmentSample { wi: latlong_to_direction(uv), pdf }
-            }
-        }
-    }
-
-    /// The density of `sample` at direction `d`.
-    pub fn pdf(&self, d: Vec3) -> f32 {
-        match self {
-            Environment::Constant(_) => 1.0 / (4.0 * PI),
-            Environment::Map { distribution, .. } => {
-                let uv = direction_to_latlong(d);
-                let sin_theta = (PI * uv.y).sin();
-                if sin_theta > 0.0 { distribution.pdf(uv) / (2.0 * PI * PI * sin_theta) } else { 0.0 }
-            }
+            Environment::Map(m) => m.mean_radiance(),
         }
     }
 }
 
-/// A direction drawn by `Environment::sample`, with its solid-angle density.
+impl EnvironmentMap {
+    pub fn radiance(&self, d: Vec3) -> Vec3 {
+        let uv = direction_to_latlong(d);
+        let x = ((uv.x * self.width as f32) as usize).min(self.width - 1);
+        let y = ((uv.y * self.height as f32) as usize).min(self.height - 1);
+        self.texels[y * self.width + x] * self.scale
+    }
+
+    pub fn mean_radiance(&self) -> Vec3 {
+        let mut sum = Vec3::ZERO;
+        for (i, t) in self.texels.iter().enumerate() {
+            let theta = PI * ((i / self.width) as f32 + 0.5) / self.height as f32;
+            sum += *t * theta.sin();
+        }
+        sum * self.scale * (PI / (2.0 * (self.width * self.height) as f32))
+    }
+
+    /// A direction toward the map, drawn by radiance × sin θ, and its solid-angle density.
+    pub fn sample(&self, u: Vec2) -> EnvironmentSample {
+        let PointSample { p: uv, pdf: pdf_uv } = self.distribution.sample(u);
+        let sin_theta = (PI * uv.y).sin();
+        let pdf = if sin_theta > 0.0 { pdf_uv / (2.0 * PI * PI * sin_theta) } else { 0.0 };
+        EnvironmentSample { wi: latlong_to_direction(uv), pdf }
+    }
+
+    /// The density of `sample` at direction `d`.
+    pub fn pdf(&self, d: Vec3) -> f32 {
+        let uv = direction_to_latlong(d);
+        let sin_theta = (PI * uv.y).sin();
+        if sin_theta > 0.0 { self.distribution.pdf(uv) / (2.0 * PI * PI * sin_theta) } else { 0.0 }
+    }
+}
+
+/// A direction drawn by `EnvironmentMap::sample`, with its solid-angle density.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EnvironmentSample {
     pub wi: Vec3,
@@ -197,18 +191,17 @@ pub struct Lights {
 }
 
 impl Lights {
-    /// `scene_radius` sizes the environment's power (π L̄ over a disc of that radius).
-    /// `sample_environment`: whether light samples go to the environment too; where they do
-    /// not, only BRDF samples find it, and `pdf_environment` is 0 (their MIS weight 1).
-    pub fn new(
-        area: Vec<AreaLight>,
-        environment: Option<Environment>,
-        scene_radius: f32,
-        sample_environment: bool,
-    ) -> Self {
+    /// `scene_radius` sizes a map's power (π L̄ over a disc of that radius). A map takes light
+    /// samples; a constant environment is left to BRDF sampling, which draws directions toward
+    /// it as a light sample would have to, in proportion to f·cos (exactly so for Lambert),
+    /// where a light sample, uniform over the sphere, spent half its draws below the surface
+    /// and a share of every pixel's samples taken from the other lights. Every strategy's
+    /// density is positive wherever f is (the lobe strategy's by its defensive cosine share).
+    /// There `pdf_environment` is 0, so BRDF samples that reach it weigh 1.
+    pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, scene_radius: f32) -> Self {
         let mut power: Vec<f32> = area.iter().map(|l| PI * luminance(l.radiance) * l.area).collect();
-        if let Some(env) = environment.as_ref().filter(|_| sample_environment) {
-            power.push(PI * luminance(env.mean_radiance()) * PI * scene_radius * scene_radius);
+        if let Some(Environment::Map(m)) = &environment {
+            power.push(PI * luminance(m.mean_radiance()) * PI * scene_radius * scene_radius);
         }
         let pick = (!power.is_empty()).then(|| Distribution1D::new(power));
         let mut light_of_primitive: Vec<(u32, u32)> =
@@ -250,7 +243,7 @@ impl Lights {
     /// The density with which `sample` picks the environment and direction `d`.
     pub fn pdf_environment(&self, d: Vec3) -> f32 {
         match (&self.pick, &self.environment) {
-            (Some(pick), Some(env)) if pick.len() > self.area.len() => pick.discrete_pdf(pick.len() - 1) * env.pdf(d),
+            (Some(pick), Some(Environment::Map(m))) => pick.discrete_pdf(pick.len() - 1) * m.pdf(d),
             _ => 0.0,
         }
     }
@@ -268,12 +261,12 @@ impl Lights {
         let u = Vec2::new(rescaled, u.y);
         let pick_pdf = pick.discrete_pdf(i);
         if i == self.area.len() {
-            let env = self.environment.as_ref()?;
-            let EnvironmentSample { wi, pdf } = env.sample(u);
+            let Some(Environment::Map(m)) = &self.environment else { return None };
+            let EnvironmentSample { wi, pdf } = m.sample(u);
             return (pdf > 0.0).then(|| LightSample {
                 wi,
                 point: None,
-                radiance: env.radiance(wi),
+                radiance: m.radiance(wi),
                 pdf: pick_pdf * pdf,
                 offset: 0.0,
             });
@@ -310,7 +303,7 @@ mod tests {
     fn each_light_keeps_its_share_of_a_pixels_points_stratified() {
         let quad = |x: f32| Primitive::Quad { corner: Vec3::new(x, 2.0, 0.0), edge1: Vec3::X, edge2: Vec3::Z };
         let area = (0..2).map(|i| AreaLight::new(i, quad(3.0 * i as f32), Vec3::ONE).unwrap()).collect();
-        let lights = Lights::new(area, None, 10.0, true);
+        let lights = Lights::new(area, None, 10.0);
         let mut on = [Vec::new(), Vec::new()];
         for k in 0..64 {
             let mut sampler = crate::sampler::Sampler::new(crate::sampler::SamplerKind::Sobol, 5, 77, k, 64);
@@ -332,22 +325,24 @@ mod tests {
         }
     }
 
-    /// Left to BRDF sampling, the environment gets none of the light samples, all of which
-    /// then go to the area lights, and has no light-sample density.
+    /// A constant environment, left to BRDF sampling, gets none of the light samples, all of
+    /// which then go to the area lights, and has no light-sample density; a map of the same
+    /// radiance gets its share.
     #[test]
-    fn an_environment_left_to_brdf_sampling_takes_no_light_samples() {
+    fn a_constant_environment_takes_no_light_samples_and_a_map_does() {
         let quad = Primitive::Quad { corner: Vec3::new(0.0, 2.0, 0.0), edge1: Vec3::X, edge2: Vec3::Z };
-        for sample_environment in [false, true] {
+        let constant = Environment::Constant(Vec3::ONE);
+        let map = Environment::map(4, 2, vec![Vec3::ONE; 8], Vec3::ONE);
+        for (environment, sample_environment) in [(constant, false), (map, true)] {
             let area = vec![AreaLight::new(0, quad, Vec3::ONE).unwrap()];
-            let lights = Lights::new(area, Some(Environment::Constant(Vec3::ONE)), 10.0, sample_environment);
-            let to_environment = (0..256)
-                .filter(|&k| {
-                    lights
-                        .sample(Vec3::ZERO, Vec2::new((k as f32 + 0.5) / 256.0, 0.5))
-                        .is_some_and(|s| s.point.is_none())
-                })
-                .count();
+            let lights = Lights::new(area, Some(environment), 10.0);
+            let samples: Vec<_> =
+                (0..256).map(|k| lights.sample(Vec3::ZERO, Vec2::new((k as f32 + 0.5) / 256.0, 0.5))).collect();
+            let to_environment = samples.iter().flatten().filter(|s| s.point.is_none()).count();
+            let to_quad = samples.iter().flatten().filter(|s| s.point.is_some()).count();
             assert_eq!(to_environment > 0, sample_environment);
+            // With the constant, every light sample goes to the quad, none is spent.
+            assert_eq!(to_quad == 256, !sample_environment, "{to_quad} of 256 on the quad");
             assert_eq!(lights.pdf_environment(Vec3::X) > 0.0, sample_environment);
         }
     }
@@ -365,7 +360,7 @@ mod tests {
     fn environment_map_pdf_is_a_density() {
         let (w, h) = (16, 8);
         let texels: Vec<Vec3> = (0..w * h).map(|i| Vec3::splat(1.0 + (i % 7) as f32)).collect();
-        let env = Environment::map(w, h, texels, Vec3::ONE);
+        let Environment::Map(env) = Environment::map(w, h, texels, Vec3::ONE) else { unreachable!("a map") };
         let n = 400;
         let mut total = 0.0f64;
         for j in 0..n {

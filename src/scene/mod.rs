@@ -163,13 +163,7 @@ impl Builder {
         }
         let (lo, hi) = bounds_of(self.primitives.iter().copied());
         let radius = if lo.x <= hi.x { 0.5 * (hi - lo).length() } else { 1.0 };
-        // A constant environment is left to BRDF sampling, which draws directions toward it as
-        // a light sample would have to, in proportion to f·cos (exactly so for Lambert), where
-        // a light sample, uniform over the sphere, spent half its draws below the surface and a
-        // share of every pixel's samples taken from the other lights. Every strategy's density
-        // is positive wherever f is (the lobe strategy's by its defensive cosine share).
-        let sample_environment = !matches!(environment, Some(Environment::Constant(_)));
-        let lights = Lights::new(area, environment, radius, sample_environment);
+        let lights = Lights::new(area, environment, radius);
         let triangles = self.primitives.iter().filter(|p| matches!(p, Primitive::Triangle(_))).count();
         Scene {
             origin,

@@ -21,8 +21,8 @@ pub struct Settings {
     pub max_bounces: u32,
     /// Russian roulette may end a path from this interaction on; at least `max_bounces` turns it off.
     pub rr_depth: u32,
-    /// Read as the scene loads, which gives it to every material and sets the lights up for it:
-    /// choose it through `Overrides`; on a loaded scene it only records the choice.
+    /// Read as the scene loads, which gives it to every material: choose it through
+    /// `Overrides`; on a loaded scene it only records the choice.
     pub sampling: Sampling,
     pub sampler: SamplerKind,
     pub seed: u64,

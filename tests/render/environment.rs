@@ -8,7 +8,7 @@
 
 use super::temp_dir;
 use glam::{Vec2, Vec3};
-use lobe::lights::{Environment, EnvironmentSample};
+use lobe::lights::{Environment, EnvironmentMap, EnvironmentSample};
 use lobe::scene::{Overrides, Scene};
 use rand::Rng;
 use rand::SeedableRng;
@@ -23,7 +23,7 @@ fn octant(d: Vec3) -> f32 {
 }
 
 /// The map's environment, loaded from an EXR through a scene file as a user's would be.
-fn octant_environment() -> Environment {
+fn octant_environment() -> EnvironmentMap {
     let dir = temp_dir("env-octants");
     exr::prelude::write_rgb_file(dir.join("octants.exr"), W, H, |x, y| {
         let (phi, theta) = (2.0 * PI * (x as f32 + 0.5) / W as f32, PI * (y as f32 + 0.5) / H as f32);
@@ -34,7 +34,10 @@ fn octant_environment() -> Environment {
     let text = "[camera]\nposition = [0.0, 0.0, 0.0]\nlook_at = [0.0, 0.0, -1.0]\nfov_y = 40.0\n\
                 [film]\nwidth = 4\nheight = 4\n[environment]\nmap = \"octants.exr\"\n";
     let scene = Scene::parse(text, &dir.join("s.toml"), &Overrides::default()).unwrap_or_else(|e| panic!("{e:#}"));
-    scene.lights.environment.clone().expect("the scene has its map")
+    match scene.lights.environment.clone() {
+        Some(Environment::Map(map)) => map,
+        other => panic!("the scene has its map, not {other:?}"),
+    }
 }
 
 /// Each octant's diagonal direction sees that octant's value: +y is up (row 0), the azimuth
@@ -53,7 +56,7 @@ fn an_environment_map_is_oriented_as_documented() {
     }
 }
 
-/// Directions drawn by `Environment::sample` fall in 64 × 32 lat-long cells (each texel cut in
+/// Directions drawn by `EnvironmentMap::sample` fall in 64 × 32 lat-long cells (each texel cut in
 /// 4 × 4) as often as its `pdf` says: a χ² test at α = 0.01 over 2·10⁵ samples, the expected
 /// share of a cell being the pdf integrated over it (8 × 8 points a cell, each weighted by its
 /// solid angle). The returned pdf must also be `pdf` at the returned direction.
