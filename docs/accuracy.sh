@@ -8,7 +8,7 @@ set -euo pipefail
 cargo build --release --quiet
 lobe=target/release/lobe
 out=docs/accuracy
-strategies=cosine,lobe,mis-half,mis-fresnel,mis-albedo
+strategies=cosine,lobe,mis-half,mis-fresnel,mis-albedo,mis
 spp=4,16,64,256,1024
 samplers=independent
 sub=

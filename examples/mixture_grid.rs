@@ -2,23 +2,36 @@
 //! on a furnace sphere and on a sphere under a quad light, for Rs × Rd × exponents, isotropic
 //! and anisotropic. Writes docs/accuracy/mixture.csv; `python3 docs/mixture.py` draws it.
 //!
-//!     cargo run --release --example mixture_grid      # ~5 minutes on 2 cores
+//!     cargo run --release --example mixture_grid             # ~1 minute on 2 cores
+//!     cargo run --release --example mixture_grid -- held-out # a grid sharing no value with it
 //!
-//! Each render uses independent samples, so every pixel's estimate is a mean of independent
-//! draws and its squared error is, in expectation, its sample variance over spp: relMSE is
-//! taken from the film's variance, mean over pixels of var / (spp (m² + 0.01)), with no
-//! reference render. Cost is traced rays (deterministic): efficiency = 1 / (relMSE × rays).
+//! The held-out grid (docs/accuracy/mixture-held-out.csv) checks the rule's constants, fitted
+//! on the first, out of sample. Both runs also measure scenes/default.toml (indirect light in
+//! a box) at 96×72, 64 spp, printed to stderr.
+//!
+//! Each render uses independent samples, so relMSE comes from the film's own variance
+//! (`converge::VarianceError`), with no reference render. Cost is traced rays
+//! (deterministic): efficiency = 1 / (relMSE × rays).
 
 use lobe::brdf::Sampling;
+use lobe::converge::VarianceError;
 use lobe::render::{Options, render};
 use lobe::sampler::SamplerKind;
 use lobe::scene::{Overrides, Scene};
 use std::fmt::Write as _;
 use std::path::Path;
 
-const RS: [f32; 5] = [0.02, 0.05, 0.3, 0.9, 1.0];
-const RD: [f32; 3] = [0.0, 0.2, 0.7];
+/// The values of one grid.
+struct Grid {
+    rs: &'static [f32],
+    rd: &'static [f32],
+    exponents: &'static [(f32, f32)],
+    csv: &'static str,
+}
+
 /// (nu, nv): isotropic 1 to 1e4, then anisotropic with a tenfold ratio and one of 1e4.
+const MAIN: Grid =
+    Grid { rs: &[0.02, 0.05, 0.3, 0.9, 1.0], rd: &[0.0, 0.2, 0.7], exponents: &EXPONENTS, csv: "mixture.csv" };
 const EXPONENTS: [(f32, f32); 10] = [
     (1.0, 1.0),
     (10.0, 10.0),
@@ -31,6 +44,24 @@ const EXPONENTS: [(f32, f32); 10] = [
     (1e3, 1e4),
     (1.0, 1e4),
 ];
+/// Every value differs from MAIN's.
+const HELD_OUT: Grid = Grid {
+    rs: &[0.01, 0.1, 0.6],
+    rd: &[0.05, 0.4, 1.0],
+    exponents: &[
+        (0.0, 0.0),
+        (2.0, 2.0),
+        (3.0, 3.0),
+        (30.0, 30.0),
+        (300.0, 300.0),
+        (3000.0, 3000.0),
+        (2.0, 50.0),
+        (5.0, 500.0),
+        (30.0, 3000.0),
+        (1e5, 1e5),
+    ],
+    csv: "mixture-held-out.csv",
+};
 const SPP: u32 = 64;
 const SIDE: u32 = 48;
 
@@ -51,43 +82,50 @@ fn scene_text(rs: f32, rd: f32, nu: f32, nv: f32, lit: bool) -> String {
 }
 
 /// 1 / (relMSE × rays) of one render, relMSE from the variance layer (see the module docs).
-fn efficiency(text: &str, sampling: Sampling) -> f64 {
+fn efficiency(text: &str, path: &Path, size: Option<(u32, u32)>, sampling: Sampling) -> f64 {
     let overrides = Overrides {
+        width: size.map(|s| s.0),
+        height: size.map(|s| s.1),
+        spp: size.map(|_| SPP),
         sampling: Some(sampling),
         sampler: Some(SamplerKind::Independent),
         seed: Some(5),
         ..Overrides::default()
     };
-    let scene = Scene::parse(text, Path::new("mixture.toml"), &overrides).expect("the grid's scenes are valid");
+    let scene = Scene::parse(text, path, &overrides).expect("the grid's scenes are valid");
     let film = render(&scene, Options::default(), &|_| ()).expect("renders").film;
-    let spp = f64::from(film.spp);
-    let rel_mse = film
-        .mean()
-        .iter()
-        .zip(film.variance())
-        .map(|(m, v)| {
-            let (m, v) = (m.as_dvec3(), v.as_dvec3());
-            (v / (spp * (m * m + 0.01))).element_sum() / 3.0
-        })
-        .sum::<f64>()
-        / film.mean().len() as f64;
+    let rel_mse = VarianceError::of(&film).rel_mse;
     1.0 / (rel_mse * film.rays as f64)
 }
 
 fn main() {
-    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/accuracy/mixture.csv");
+    let grid = match std::env::args().nth(1).as_deref() {
+        None => MAIN,
+        Some("held-out") => HELD_OUT,
+        Some(other) => panic!("unknown grid {other:?}: expected none or held-out"),
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = root.join("docs/accuracy").join(grid.csv);
     let strategies: Vec<Sampling> = Sampling::ALL.iter().map(|&(_, s)| s).collect();
+    let default_scene = root.join("scenes/default.toml");
+    let text = std::fs::read_to_string(&default_scene).expect("scenes/default.toml is readable");
+    let effs: Vec<f64> = strategies.iter().map(|&s| efficiency(&text, &default_scene, Some((96, 72)), s)).collect();
+    let mis = effs[index(&strategies, Sampling::Mis)];
+    for (s, e) in strategies.iter().zip(&effs) {
+        eprintln!("scenes/default.toml: mis / {} {:.2}", s.name(), mis / e);
+    }
     let mut csv = String::from("scene,rs,rd,nu,nv");
     for s in &strategies {
         write!(csv, ",{}", s.name()).unwrap();
     }
     csv.push('\n');
     for lit in [false, true] {
-        for rs in RS {
-            for rd in RD {
-                for (nu, nv) in EXPONENTS {
+        for &rs in grid.rs {
+            for &rd in grid.rd {
+                for &(nu, nv) in grid.exponents {
                     let text = scene_text(rs, rd, nu, nv, lit);
-                    let effs: Vec<f64> = strategies.iter().map(|&s| efficiency(&text, s)).collect();
+                    let effs: Vec<f64> =
+                        strategies.iter().map(|&s| efficiency(&text, Path::new("mixture.toml"), None, s)).collect();
                     let scene = if lit { "direct" } else { "furnace" };
                     write!(csv, "{scene},{rs},{rd},{nu},{nv}").unwrap();
                     for e in &effs {

@@ -61,6 +61,35 @@ pub fn errors(a: &[glam::Vec3], b: &[glam::Vec3]) -> Errors {
     Errors { rel_mse: rel_mse(a, b).element_sum() / 3.0, rmse: (se / n).sqrt(), p999 }
 }
 
+/// A render's relMSE estimated from its own variance layer, with no reference: where every
+/// pixel is a mean of independent draws (the independent sampler), its squared error is in
+/// expectation its sample variance over spp. Per pixel, q = Σ_c var_c / (spp (m_c² + 0.01)) / 3
+/// (`image::rel_mse`'s form); `rel_mse` is q's mean over pixels, `standard_error` that mean's.
+#[derive(Clone, Copy, Debug)]
+pub struct VarianceError {
+    pub rel_mse: f64,
+    pub standard_error: f64,
+}
+
+impl VarianceError {
+    pub fn of(film: &crate::film::Film) -> Self {
+        let spp = f64::from(film.spp);
+        let q: Vec<f64> = film
+            .mean()
+            .iter()
+            .zip(film.variance())
+            .map(|(m, v)| {
+                let (m, v) = (m.as_dvec3(), v.as_dvec3());
+                (v / (spp * (m * m + 0.01))).element_sum() / 3.0
+            })
+            .collect();
+        let n = q.len() as f64;
+        let mean = q.iter().sum::<f64>() / n;
+        let var = q.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+        Self { rel_mse: mean, standard_error: (var / n).sqrt() }
+    }
+}
+
 /// Renders the scene (at the reference's resolution, seed `seed`) for each strategy, sampler
 /// (none named: the scene's own) and spp.
 pub fn converge(

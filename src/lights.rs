@@ -214,6 +214,12 @@ impl Lights {
         self.pick.is_none()
     }
 
+    /// Whether light sampling takes all the direct light: there is something to sample and no
+    /// (non-black) constant environment, which `new` leaves to BRDF sampling.
+    pub fn sample_all_direct_light(&self) -> bool {
+        !self.is_empty() && !matches!(&self.environment, Some(Environment::Constant(l)) if *l != Vec3::ZERO)
+    }
+
     fn light_of(&self, prim: u32) -> Option<usize> {
         let at = self.light_of_primitive.binary_search_by_key(&prim, |&(p, _)| p).ok()?;
         Some(self.light_of_primitive[at].1 as usize)

@@ -20,6 +20,18 @@ use std::f32::consts::{FRAC_PI_2, PI};
 /// sphere was 13 % dark in red under `--sampling lobe`, with every test passing.
 pub const LOBE_DEFENSIVE_SHARE: f32 = 0.1;
 
+/// The exponent scale of a broad lobe in `mis`: the cosine's share of the specular samples is
+/// 1 / (1 + (√(nu nv) / BROAD_LOBE_EXPONENT)²) (times the metal factor of `lobe_probability`).
+/// At nu = nv = 1 cosine sampling is 4–5× as efficient as the lobe on the specular term itself
+/// (docs/accuracy.md); from nu = nv = 10 on the lobe is ahead.
+const BROAD_LOBE_EXPONENT: f32 = 4.0;
+
+/// The exponent scale of a lobe sharper than a light in `mis`: where light sampling takes all
+/// the direct light, the diffuse term counts 1 / (1 + (max(nu, nv) / SHARP_LOBE_EXPONENT)²) of
+/// its albedo. Measured on the grid of docs/accuracy.md: 100 meets the bound on both grids;
+/// 150 and 300 leave a held-out cell (nu = nv = 300, Rs 0.01, Rd 0.05) at 0.70 and 0.58.
+const SHARP_LOBE_EXPONENT: f32 = 100.0;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AshikhminShirley {
     rs: Vec3,
@@ -38,6 +50,11 @@ pub struct AshikhminShirley {
     /// How `sample` draws directions (and so what `eval`'s pdf is): the scene's strategy,
     /// set when it loads (`Self::with_sampling`); `Sampling::Mis` from `new`.
     sampling: Sampling,
+    /// κ of `lobe_probability`: the cosine's share of a broad lobe's samples under `mis`.
+    broad_cosine_share: f32,
+    /// γ of `lobe_probability`: how much of the diffuse albedo counts under `mis`, 1 unless
+    /// light sampling takes all the scene's direct light (`Self::with_direct_light_sampled`).
+    diffuse_weight: f32,
 }
 
 impl AshikhminShirley {
@@ -48,6 +65,15 @@ impl AshikhminShirley {
         let nv = check_exponent("nv", nv)?;
         // In f64, where the product of two exponents up to `MAX_EXPONENT` does not overflow.
         let spec_norm = (((nu as f64 + 1.0) * (nv as f64 + 1.0)).sqrt() / (8.0 * std::f64::consts::PI)) as f32;
+        let diffuse = 28.0 / (23.0 * PI) * rd * (Vec3::ONE - rs);
+        // A weak metal's F is mostly Schlick's grazing rise, (1 - Rs)(1 - c)^5, which averages
+        // to 1/21 over the cosine-weighted hemisphere: `flat` is the share of its mean that is
+        // not. The lobe follows that rise (at nu = nv = 1 it is 2× ahead of cosine for Rs 0.02,
+        // 4× behind for Rs 0.9), so only a metal with a flat F gives the cosine a share.
+        let sum_rs = rs.element_sum();
+        let flat = sum_rs / (sum_rs + (3.0 - sum_rs) / 21.0);
+        let metal_factor = if diffuse == Vec3::ZERO { flat.powi(4) } else { 1.0 };
+        let broadness = (nu as f64 * nv as f64).sqrt() as f32 / BROAD_LOBE_EXPONENT;
         Ok(Self {
             rs,
             rd,
@@ -56,9 +82,11 @@ impl AshikhminShirley {
             spec_norm,
             sqrt_nu1: (nu + 1.0).sqrt(),
             sqrt_nv1: (nv + 1.0).sqrt(),
-            diffuse: 28.0 / (23.0 * PI) * rd * (Vec3::ONE - rs),
+            diffuse,
             fresnel: 1.0,
             sampling: Sampling::Mis,
+            broad_cosine_share: metal_factor / (1.0 + broadness * broadness),
+            diffuse_weight: 1.0,
         })
     }
 
@@ -72,6 +100,14 @@ impl AshikhminShirley {
     /// This material drawing its samples with `sampling`.
     pub fn with_sampling(self, sampling: Sampling) -> Self {
         Self { sampling, ..self }
+    }
+
+    /// This material in a scene where light sampling takes all the direct light (`lit`), or
+    /// not: under `mis` the diffuse albedo then counts less against a lobe sharper than
+    /// `SHARP_LOBE_EXPONENT`, whose highlights of the lights only BRDF samples find well.
+    pub fn with_direct_light_sampled(self, lit: bool) -> Self {
+        let sharpness = self.nu.max(self.nv) / SHARP_LOBE_EXPONENT;
+        Self { diffuse_weight: if lit { 1.0 / (1.0 + sharpness * sharpness) } else { 1.0 }, ..self }
     }
 
     pub fn sampling(&self) -> Sampling {
@@ -208,16 +244,26 @@ impl AshikhminShirley {
     ///   albedo, (1 − Rs) Rd (1 − (1 − cos θo / 2)^5): eq. 5 integrates to that, the
     ///   constant 28/23 being exactly what makes it so. It fades at grazing, where the
     ///   lobe then gets the samples.
+    /// - `Mis`, the default, chosen over a grid of 300 materials on a furnace and a
+    ///   light-lit scene (docs/accuracy.md): w = (1 − κ) S / (S + γ D), with S and D the
+    ///   specular and diffuse parts of `MisAlbedo`, and at most 1 − `LOBE_DEFENSIVE_SHARE`
+    ///   where there is a diffuse term.
+    ///   - κ = 1 / (1 + (√(nu nv) / `BROAD_LOBE_EXPONENT`)²), times r⁴ for a metal, r being
+    ///     the share of F's hemispherical mean not in Schlick's grazing rise (`new` says why):
+    ///     the cosine's share of a broad lobe's samples, metals' included.
+    ///   - γ = 1 / (1 + (max(nu, nv) / `SHARP_LOBE_EXPONENT`)²) where light sampling takes
+    ///     all direct light, else 1: there the diffuse term's direct light is light
+    ///     sampling's, and a lobe narrower than a light needs the BRDF samples for its
+    ///     highlights.
     /// - `MisHalf`: 1/2.
     ///
     /// - `Lobe`: 1, less `LOBE_DEFENSIVE_SHARE` where there is a diffuse term.
     ///
-    /// RGB values are summed. `Mis` is `MisAlbedo`, the best of the three on the figure
-    /// scenes (docs/accuracy.md).
+    /// RGB values are summed.
     pub fn lobe_probability(&self, cos_o: f32) -> f32 {
-        let specular_share = |falloff: f32| {
+        let specular_share = |falloff: f32, diffuse_weight: f32| {
             let specular = schlick_fresnel(self.rs, 1.0 - cos_o).element_sum();
-            let diffuse = ((Vec3::ONE - self.rs) * self.rd).element_sum() * falloff;
+            let diffuse = ((Vec3::ONE - self.rs) * self.rd).element_sum() * falloff * diffuse_weight;
             specular / (specular + diffuse)
         };
         match self.sampling {
@@ -225,9 +271,13 @@ impl AshikhminShirley {
             Sampling::Lobe => 1.0,
             Sampling::Cosine => 0.0,
             Sampling::MisHalf => 0.5,
+            Sampling::Mis if self.diffuse == Vec3::ZERO => 1.0 - self.broad_cosine_share,
+            Sampling::Mis => ((1.0 - self.broad_cosine_share)
+                * specular_share(diffuse_falloff(cos_o), self.diffuse_weight))
+            .min(1.0 - LOBE_DEFENSIVE_SHARE),
             _ if self.diffuse == Vec3::ZERO => 1.0,
-            Sampling::MisFresnel => specular_share(1.0),
-            Sampling::Mis | Sampling::MisAlbedo => specular_share(diffuse_falloff(cos_o)),
+            Sampling::MisFresnel => specular_share(1.0, 1.0),
+            Sampling::MisAlbedo => specular_share(diffuse_falloff(cos_o), 1.0),
         }
     }
 
@@ -386,6 +436,8 @@ mod tests {
             let w = dielectric.with_sampling(sampling).lobe_probability(1.0);
             assert!(w > 0.0 && w < 1.0, "{w}");
             assert!(dielectric.with_sampling(sampling).lobe_probability(0.05) > w, "Fresnel raises w toward grazing");
+        }
+        for sampling in [Sampling::MisFresnel, Sampling::MisAlbedo] {
             assert_eq!(metal(10.0, 10.0).with_sampling(sampling).lobe_probability(0.3), 1.0);
         }
         assert!(
@@ -393,5 +445,24 @@ mod tests {
                 > dielectric.with_sampling(Sampling::MisFresnel).lobe_probability(0.05)
         );
         assert_eq!(metal(10.0, 10.0).with_sampling(Sampling::MisHalf).lobe_probability(0.3), 0.5);
+    }
+
+    #[test]
+    fn the_default_gives_broad_lobes_cosine_samples_and_sharp_lit_lobes_more() {
+        let w = |m: AshikhminShirley| m.lobe_probability(0.7);
+        // A broad lobe on a metal with a flat F: mostly cosine samples; a sharp one: the lobe.
+        assert!(w(metal(1.0, 1.0)) < 0.3, "{}", w(metal(1.0, 1.0)));
+        assert!(w(metal(1e3, 1e3)) > 0.9999);
+        // A weak metal's F is its grazing rise, which the lobe follows, broad or not.
+        let weak = AshikhminShirley::new(Vec3::splat(0.02), Vec3::ZERO, 1.0, 1.0).unwrap();
+        assert!(w(weak) > 0.9, "{}", w(weak));
+        // Over a diffuse term, a lobe sharper than a light gains samples when light sampling
+        // takes the direct light, capped by the defensive cosine share; a broad one does not.
+        let coated = |n: f32| AshikhminShirley::new(Vec3::splat(0.05), Vec3::splat(0.2), n, n).unwrap();
+        let sharp = coated(1e4);
+        assert!(w(sharp) < 0.5 && w(sharp.with_direct_light_sampled(true)) == 1.0 - LOBE_DEFENSIVE_SHARE);
+        let broad = coated(10.0);
+        assert!((w(broad.with_direct_light_sampled(true)) - w(broad)).abs() < 0.01 * w(broad));
+        assert_eq!(w(sharp.with_direct_light_sampled(true).with_direct_light_sampled(false)), w(sharp));
     }
 }

@@ -26,14 +26,17 @@ use glam::{Vec2, Vec3};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Sampling {
     /// The one-sample mixture of the specular lobe (eqs. 6–10) and the cosine distribution,
-    /// weighted by the balance heuristic over the two, with the default w.
+    /// weighted by the balance heuristic over the two, with the default w: `MisAlbedo`'s,
+    /// with a cosine share for broad lobes and, where light sampling takes the direct light,
+    /// more lobe samples for sharp ones (`AshikhminShirley::lobe_probability`).
     #[default]
     Mis,
     /// The mixture with w = 1/2, as pbrt-v2's FresnelBlend.
     MisHalf,
     /// The mixture with w from Schlick's F at the view against (1 − Rs) Rd.
     MisFresnel,
-    /// The mixture with w from the exact diffuse albedo against Schlick's F at the view.
+    /// The mixture with w from the exact diffuse albedo against Schlick's F at the view (the
+    /// default before the grid of docs/accuracy.md showed where it fails).
     MisAlbedo,
     /// The specular lobe; where the material has a diffuse term, a defensive tenth of the
     /// samples from the cosine distribution (`ashikhmin_shirley::LOBE_DEFENSIVE_SHARE`), without
@@ -115,6 +118,15 @@ impl Material {
     pub fn with_sampling(self, sampling: Sampling) -> Self {
         match self {
             Material::AshikhminShirley(m) => Material::AshikhminShirley(m.with_sampling(sampling)),
+            Material::Lambert(_) => self,
+        }
+    }
+
+    /// This material in a scene where light sampling takes all the direct light, or not
+    /// (`AshikhminShirley::with_direct_light_sampled`).
+    pub fn with_direct_light_sampled(self, lit: bool) -> Self {
+        match self {
+            Material::AshikhminShirley(m) => Material::AshikhminShirley(m.with_direct_light_sampled(lit)),
             Material::Lambert(_) => self,
         }
     }

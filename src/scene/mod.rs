@@ -169,8 +169,13 @@ impl Builder {
             origin,
             camera,
             settings,
-            // Every material draws with the scene's strategy.
-            materials: self.materials.into_iter().map(|m| m.with_sampling(settings.sampling)).collect(),
+            // Every material draws with the scene's strategy, told whether light sampling
+            // takes all the direct light.
+            materials: self
+                .materials
+                .into_iter()
+                .map(|m| m.with_sampling(settings.sampling).with_direct_light_sampled(lights.sample_all_direct_light()))
+                .collect(),
             shapes: self.shapes,
             meshes: self.meshes,
             accel,

@@ -6,6 +6,7 @@ mod emitters;
 mod environment;
 mod furnace;
 mod loading;
+mod mixture;
 mod policy;
 mod regression;
 mod roulette;
