@@ -209,7 +209,7 @@ pub fn render_figures(out: &Path, quick: bool, only: &[String]) -> Result<Vec<Ma
             let stem =
                 if figure.views.len() == 1 { figure.name.to_string() } else { format!("{}-{}", figure.name, k + 1) };
             let film = &rendered.film;
-            crate::output::write_exr(&out.join(format!("{stem}.exr")), film, crate::output::Layers::default())?;
+            crate::output::write_exr(&out.join(format!("{stem}.exr")), film, crate::output::Layers::default(), None)?;
             let image = film.image();
             crate::output::write_png(&out.join(format!("{stem}.png")), &image, 0.0)?;
             let (width, height, spp, seconds) = (film.width, film.height, film.spp, rendered.seconds);
@@ -283,7 +283,7 @@ pub fn update_references(dir: &Path, spp: u32, only: &[String]) -> Result<()> {
         let scene = r.scene(spp, REFERENCE_SEED)?;
         let rendered = crate::render::render(&scene, crate::render::Options::default(), &|_| ())?;
         let layers = crate::output::Layers { variance: true, ..Default::default() };
-        crate::output::write_exr(&dir.join(format!("{}.exr", r.name)), &rendered.film, layers)?;
+        crate::output::write_exr(&dir.join(format!("{}.exr", r.name)), &rendered.film, layers, None)?;
         let mut entry = toml::Table::new();
         entry.insert("scene".into(), r.path.into());
         entry.insert("overrides".into(), toml::Value::Array(r.defines.iter().map(|&o| o.into()).collect()));

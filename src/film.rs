@@ -2,43 +2,102 @@
 //! that pixel with weight 1), from which the mean and the per-sample variance follow, and,
 //! when a render asks for them, first-hit albedo, normal and depth for the optional EXR
 //! layers.
+//!
+//! The sums are exact ([`ExactSum`]): adding samples in any grouping gives the same bits, so
+//! renders of sample ranges merge into exactly the image one render makes (`lobe merge`), and
+//! the thread count and tile order cannot change a bit either.
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
+
+/// A sum of sample values in fixed point: an i128 counting 2⁻⁶⁴ units. Each value is
+/// truncated onto that grid once (f32 samples lose nothing above 5.4e-20), and integer sums
+/// are associative, where float sums, f64 included, round differently for each grouping.
+/// Range: ±9.2e18 a pixel. Past it a sum saturates; every saturating sum here is of values of
+/// one sign (radiance and its square are ≥ 0; the AOVs' sums cannot come near it), for which
+/// saturation is associative too.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExactSum(pub i128);
+
+impl ExactSum {
+    const ONE: f64 = 18_446_744_073_709_551_616.0; // 2^64
+
+    /// `x` on the grid (NaN is 0; Rust's float-to-int cast saturates).
+    pub fn of(x: f64) -> Self {
+        Self((x * Self::ONE) as i128)
+    }
+
+    pub fn value(self) -> f64 {
+        self.0 as f64 / Self::ONE
+    }
+}
+
+impl std::ops::AddAssign for ExactSum {
+    fn add_assign(&mut self, o: Self) {
+        self.0 = self.0.saturating_add(o.0);
+    }
+}
+
+fn exact3(v: DVec3) -> [ExactSum; 3] {
+    [ExactSum::of(v.x), ExactSum::of(v.y), ExactSum::of(v.z)]
+}
+
+fn value3(s: &[ExactSum; 3]) -> DVec3 {
+    DVec3::new(s[0].value(), s[1].value(), s[2].value())
+}
+
+fn add3(a: &mut [ExactSum; 3], b: [ExactSum; 3]) {
+    for (a, b) in a.iter_mut().zip(b) {
+        *a += b;
+    }
+}
 
 /// Bytes a render may hold per pixel, AOVs included: the film's sums and one pass's (used to
 /// refuse films that cannot fit).
 pub const BYTES_PER_PIXEL: usize = 2 * (std::mem::size_of::<PixelSums>() + std::mem::size_of::<AovSums>());
 
-/// One pixel's sums over samples of radiance and its square (48 bytes: a sample touches one
-/// cache line or two).
-#[derive(Clone, Copy, Debug, Default)]
+/// One pixel's sums over samples of radiance and its square, per channel (96 bytes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PixelSums {
-    pub radiance: DVec3,
-    pub radiance2: DVec3,
+    pub radiance: [ExactSum; 3],
+    pub radiance2: [ExactSum; 3],
+}
+
+impl PixelSums {
+    /// One sample's: its square is exact in f64 (24 × 2 bits of a product of two f32).
+    pub fn of(r: Vec3) -> Self {
+        let r = r.as_dvec3();
+        Self { radiance: exact3(r), radiance2: exact3(r * r) }
+    }
 }
 
 impl std::ops::AddAssign for PixelSums {
     fn add_assign(&mut self, o: Self) {
-        self.radiance += o.radiance;
-        self.radiance2 += o.radiance2;
+        add3(&mut self.radiance, o.radiance);
+        add3(&mut self.radiance2, o.radiance2);
     }
 }
 
 /// One pixel's sums of what its samples' first hits saw, kept only when a render is asked
 /// for them (a render without AOV layers stored and summed them for nothing: 56 bytes a
 /// pixel, twice, and ~2 % of the bunny's render time).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AovSums {
-    pub albedo: DVec3,
-    pub normal: DVec3,
-    pub depth: f64,
+    pub albedo: [ExactSum; 3],
+    pub normal: [ExactSum; 3],
+    pub depth: ExactSum,
+}
+
+impl AovSums {
+    pub fn of(albedo: Vec3, normal: Vec3, depth: f32) -> Self {
+        Self { albedo: exact3(albedo.as_dvec3()), normal: exact3(normal.as_dvec3()), depth: ExactSum::of(depth as f64) }
+    }
 }
 
 impl std::ops::AddAssign for AovSums {
     fn add_assign(&mut self, o: Self) {
-        self.albedo += o.albedo;
-        self.normal += o.normal;
+        add3(&mut self.albedo, o.albedo);
+        add3(&mut self.normal, o.normal);
         self.depth += o.depth;
     }
 }
@@ -85,6 +144,9 @@ impl Tile {
 pub struct Film {
     pub width: u32,
     pub height: u32,
+    /// The first sample index the film holds: it holds samples `first..first + spp` of every
+    /// pixel (0 but for a render of a sample range).
+    pub first: u32,
     /// Samples per pixel accumulated so far (every pixel has the same count).
     pub spp: u32,
     /// Row-major from the top-left.
@@ -98,10 +160,16 @@ pub struct Film {
 impl Film {
     /// A film of `width` × `height` pixels, keeping first-hit AOVs if `aovs`.
     pub fn new(width: u32, height: u32, aovs: bool) -> Self {
+        Self::starting_at(width, height, 0, aovs)
+    }
+
+    /// An empty film whose samples will start at index `first`.
+    pub fn starting_at(width: u32, height: u32, first: u32, aovs: bool) -> Self {
         let n = width as usize * height as usize;
         Self {
             width,
             height,
+            first,
             spp: 0,
             sums: vec![PixelSums::default(); n],
             aovs: vec![AovSums::default(); if aovs { n } else { 0 }],
@@ -125,6 +193,53 @@ impl Film {
         self.spp += pass_spp;
     }
 
+    /// A film from its sums, as an EXR of lobe's holds them (`output::read_film`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_sums(
+        width: u32,
+        height: u32,
+        first: u32,
+        spp: u32,
+        sums: Vec<PixelSums>,
+        aovs: Vec<AovSums>,
+        rays: u64,
+        nonfinite: u64,
+    ) -> Self {
+        assert_eq!(sums.len(), width as usize * height as usize, "one sum a pixel");
+        assert!(aovs.is_empty() || aovs.len() == sums.len(), "one AOV sum a pixel, or none");
+        Self { width, height, first, spp, sums, aovs, rays, nonfinite }
+    }
+
+    /// The samples this film holds, `first..first + spp`.
+    pub fn samples(&self) -> std::ops::Range<u32> {
+        self.first..self.first + self.spp
+    }
+
+    pub fn sums(&self) -> &[PixelSums] {
+        &self.sums
+    }
+
+    pub fn aov_sums(&self) -> &[AovSums] {
+        &self.aovs
+    }
+
+    /// Adds `next`, which holds the samples that follow this film's, of the same pixels, with
+    /// AOVs if this film has them: the sums are exact, so the result has the bits of one film
+    /// that took all the samples.
+    pub fn append(&mut self, next: &Film) {
+        assert_eq!((next.width, next.height, next.first), (self.width, self.height, self.first + self.spp));
+        assert_eq!(next.has_aovs(), self.has_aovs());
+        for (a, b) in self.sums.iter_mut().zip(&next.sums) {
+            *a += *b;
+        }
+        for (a, b) in self.aovs.iter_mut().zip(&next.aovs) {
+            *a += *b;
+        }
+        self.spp += next.spp;
+        self.rays += next.rays;
+        self.nonfinite += next.nonfinite;
+    }
+
     fn per_sample<T>(&self, sums: &[T], v: impl Fn(&T) -> DVec3) -> Vec<Vec3> {
         let n = self.spp.max(1) as f64;
         sums.iter().map(|s| (v(s) / n).as_vec3()).collect()
@@ -132,7 +247,7 @@ impl Film {
 
     /// The pixel estimates (means over samples), row-major from the top-left.
     pub fn mean(&self) -> Vec<Vec3> {
-        self.per_sample(&self.sums, |s| s.radiance)
+        self.per_sample(&self.sums, |s| value3(&s.radiance))
     }
 
     /// The unbiased per-sample variance of each pixel (the variance of the pixel mean is
@@ -145,7 +260,8 @@ impl Film {
                 if n < 2.0 {
                     Vec3::ZERO
                 } else {
-                    ((p.radiance2 - p.radiance * p.radiance / n) / (n - 1.0)).max(DVec3::ZERO).as_vec3()
+                    let (s, s2) = (value3(&p.radiance), value3(&p.radiance2));
+                    ((s2 - s * s / n) / (n - 1.0)).max(DVec3::ZERO).as_vec3()
                 }
             })
             .collect()
@@ -164,16 +280,16 @@ impl Film {
     }
 
     pub fn albedo(&self) -> Vec<Vec3> {
-        self.per_sample(&self.aovs, |s| s.albedo)
+        self.per_sample(&self.aovs, |s| value3(&s.albedo))
     }
 
     pub fn normal(&self) -> Vec<Vec3> {
-        self.per_sample(&self.aovs, |s| s.normal)
+        self.per_sample(&self.aovs, |s| value3(&s.normal))
     }
 
     pub fn depth(&self) -> Vec<f32> {
         let n = self.spp.max(1) as f64;
-        self.aovs.iter().map(|s| (s.depth / n) as f32).collect()
+        self.aovs.iter().map(|s| (s.depth.value() / n) as f32).collect()
     }
 }
 
@@ -211,8 +327,8 @@ mod tests {
     fn variance_and_mean_match_a_direct_computation() {
         let (width, height) = (3, 2);
         let value = |pixel: usize, k: usize| {
-            let x = ((pixel * 7 + k * 13) % 11) as f64 * 0.37 + pixel as f64;
-            DVec3::new(x, 2.0 * x * x, 1e3 + (k % 3) as f64)
+            let x = ((pixel * 7 + k * 13) % 11) as f32 * 0.37 + pixel as f32;
+            Vec3::new(x, 2.0 * x * x, 1e3 + (k % 3) as f32)
         };
         let mut film = Film::new(width, height, false);
         let mut k = 0;
@@ -220,8 +336,7 @@ mod tests {
             let mut tile = Tile::new(0, 0, width, height, false);
             for _ in 0..pass {
                 for (pixel, sums) in tile.sums.iter_mut().enumerate() {
-                    let r = value(pixel, k);
-                    *sums += PixelSums { radiance: r, radiance2: r * r };
+                    *sums += PixelSums::of(value(pixel, k));
                 }
                 k += 1;
             }
@@ -230,7 +345,7 @@ mod tests {
         assert_eq!(film.spp as usize, k);
         let (mean, variance) = (film.mean(), film.variance());
         for pixel in 0..(width * height) as usize {
-            let samples: Vec<DVec3> = (0..k).map(|k| value(pixel, k)).collect();
+            let samples: Vec<DVec3> = (0..k).map(|k| value(pixel, k).as_dvec3()).collect();
             let m = samples.iter().sum::<DVec3>() / k as f64;
             let v = samples.iter().map(|x| (*x - m) * (*x - m)).sum::<DVec3>() / (k - 1) as f64;
             assert!(
@@ -247,13 +362,42 @@ mod tests {
         }
     }
 
+    /// Samples of a wide range summed in two groupings: the same bits, where f64 sums of the
+    /// same f32 values differ; and each value kept to 2⁻⁶⁴.
+    #[test]
+    fn exact_sums_do_not_depend_on_the_grouping() {
+        let values: Vec<f32> = (0..1000).map(|i| 10f32.powi(i % 13 - 6) * (1.0 + (i % 7) as f32 / 7.0)).collect();
+        let sum = |chunk: usize| {
+            let (mut exact, mut float) = (PixelSums::default(), 0f64);
+            for c in values.chunks(chunk) {
+                let mut part = PixelSums::default();
+                for &v in c {
+                    part += PixelSums::of(Vec3::splat(v));
+                }
+                exact += part;
+                float += c.iter().map(|&v| v as f64 * v as f64).sum::<f64>();
+            }
+            (exact, float)
+        };
+        let ((a, fa), (b, fb)) = (sum(1), sum(37));
+        assert_eq!(a, b);
+        assert_ne!(fa, fb, "f64 sums of squares round by grouping: the reason for ExactSum");
+        for x in [0.0, 1e-19, 0.3, 1.5e9, 4e18] {
+            assert!((ExactSum::of(x).value() - x).abs() <= 6e-20 + x * 1e-15, "{x}");
+        }
+        // Past the range, sums saturate rather than wrap.
+        let mut big = ExactSum::of(9e18);
+        big += ExactSum::of(9e18);
+        assert_eq!(big, ExactSum(i128::MAX));
+    }
+
     /// The smallest counts: one sample has no variance (not 0/0), two have (a − b)² / 2.
     #[test]
     fn one_sample_has_no_variance_and_two_have_their_spread() {
         let mut film = Film::new(1, 1, false);
         for (r, spp, expected) in [(1.0, 1, 0.0), (3.0, 2, 2.0)] {
             let mut tile = Tile::new(0, 0, 1, 1, false);
-            tile.sums[0] += PixelSums { radiance: DVec3::splat(r), radiance2: DVec3::splat(r * r) };
+            tile.sums[0] += PixelSums::of(Vec3::splat(r));
             film.add_pass(&[tile], 1);
             assert_eq!((film.spp, film.variance()[0]), (spp, Vec3::splat(expected)));
         }

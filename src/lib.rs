@@ -3,7 +3,8 @@
 //! Modules follow the data flow: [`scene`] (files, OBJ/MTL, settings) → [`geometry`] and
 //! [`accel`] (primitives in 4-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using
 //! [`brdf`], [`lights`] with [`distribution`], [`sampler`] and [`sampling`]) → [`render`]
-//! (tiles, passes) → [`film`] → [`image`] → [`output`] (EXR, PNG).
+//! (tiles, passes) → [`film`] → [`image`] → [`output`] (EXR, PNG) → [`parts`] (sample ranges
+//! merged, renders resumed).
 //!
 //! Beside them, reading renders back: [`compare`] (statistics against a reference),
 //! [`converge`] (error against time), [`figures`] (the paper's figures and the stored
@@ -29,6 +30,7 @@ pub mod image;
 pub mod integrator;
 pub mod lights;
 pub mod output;
+pub mod parts;
 pub mod plot;
 pub mod quadrature;
 pub mod render;

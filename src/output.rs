@@ -44,7 +44,7 @@ fn temporary_path(path: &Path) -> PathBuf {
 }
 
 /// Which extra layers an EXR carries beside the RGB image.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Layers {
     pub variance: bool,
     pub albedo: bool,
@@ -52,10 +52,47 @@ pub struct Layers {
     pub depth: bool,
 }
 
+/// The header attribute of a part: `samples A..B fingerprint F`, the sample indices it holds
+/// and the scene's fingerprint (`Scene::fingerprint`). One attribute, in the image's map where
+/// `spp` is in the layer's: exr keeps each in a HashMap and writes it in its random order, so
+/// with two in one map the same image made different files.
+const PART: &str = "lobe.part";
+/// The channels of the film's exact sums: one per sum (`sum.R`, `sum2.R` for radiance and its
+/// square; `sum.albedo.R`, `sum.normal.X`, `sum.depth.Z` with AOVs), each an i128 in four
+/// UINT channels `.w0` (low) to `.w3`, as EXR has no wider integer.
+const SUM_PREFIX: &str = "lobe.sum";
+
+/// What makes an EXR a part that `lobe merge` and `--resume` can take: the film's exact sums
+/// and the fingerprint of the scene they are of.
+pub struct Part {
+    pub film: crate::film::Film,
+    pub fingerprint: String,
+    /// The optional layers the EXR has, for a merge to write the same.
+    pub layers: Layers,
+}
+
+/// The sums of `film` by channel name, in a fixed order.
+fn sum_channels(film: &crate::film::Film) -> Vec<(String, Vec<crate::film::ExactSum>)> {
+    let mut out = Vec::new();
+    for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
+        out.push((format!("{SUM_PREFIX}.{name}"), film.sums().iter().map(|p| p.radiance[c]).collect()));
+        out.push((format!("{SUM_PREFIX}2.{name}"), film.sums().iter().map(|p| p.radiance2[c]).collect()));
+    }
+    if film.has_aovs() {
+        for (c, (albedo, normal)) in ["R", "G", "B"].into_iter().zip(["X", "Y", "Z"]).enumerate() {
+            out.push((format!("{SUM_PREFIX}.albedo.{albedo}"), film.aov_sums().iter().map(|p| p.albedo[c]).collect()));
+            out.push((format!("{SUM_PREFIX}.normal.{normal}"), film.aov_sums().iter().map(|p| p.normal[c]).collect()));
+        }
+        out.push((format!("{SUM_PREFIX}.depth.Z"), film.aov_sums().iter().map(|p| p.depth).collect()));
+    }
+    out
+}
+
 /// Writes the film as a float32 linear-RGB EXR (channels R, G, B) with the chosen layers as
 /// `variance.{R,G,B}`, `albedo.{R,G,B}`, `normal.{X,Y,Z}`, `depth.Z`, and the sample count in
-/// the header attribute `spp`. Written atomically.
-pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers) -> Result<()> {
+/// the header attribute `spp`. With a `fingerprint`, it is also a part (`read_part`): the
+/// film's exact sums, the sample range and the fingerprint. Written atomically.
+pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers, fingerprint: Option<&str>) -> Result<()> {
     use exr::prelude::*;
     let rgb = |name: [&str; 3], v: Vec<glam::Vec3>| -> [AnyChannel<FlatSamples>; 3] {
         [0, 1, 2].map(|c| AnyChannel::new(name[c], FlatSamples::F32(v.iter().map(|p| p[c]).collect())))
@@ -78,14 +115,112 @@ pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers) -> Resul
     }
     let mut attributes = LayerAttributes::named("lobe");
     attributes.other.insert(Text::from("spp"), AttributeValue::I32(film.spp as i32));
+    if fingerprint.is_some() {
+        for (name, sums) in sum_channels(film) {
+            for w in 0..4 {
+                let words = sums.iter().map(|s| (s.0 as u128 >> (32 * w)) as u32).collect();
+                channels.push(AnyChannel::new(format!("{name}.w{w}").as_str(), FlatSamples::U32(words)));
+            }
+        }
+    }
     let size = (film.width as usize, film.height as usize);
     // Blocks in increasing order: with the writer's default (unspecified), they are stored in
     // the order its threads finish compressing them, and the same image made different files.
     let encoding = Encoding { line_order: LineOrder::Increasing, ..Encoding::FAST_LOSSLESS };
     let layer = Layer::new(size, attributes, encoding, AnyChannels::sort(SmallVec::from_vec(channels)));
-    write_atomically(path, |tmp| {
-        Image::from_layer(layer).write().to_file(tmp).with_context(|| format!("cannot write {}", path.display()))
-    })
+    let mut image = Image::from_layer(layer);
+    if let Some(fingerprint) = fingerprint {
+        let range = film.samples();
+        let part = format!("samples {}..{} fingerprint {fingerprint}", range.start, range.end);
+        image.attributes.other.insert(Text::from(PART), AttributeValue::Text(Text::from(part.as_str())));
+    }
+    write_atomically(path, |tmp| image.write().to_file(tmp).with_context(|| format!("cannot write {}", path.display())))
+}
+
+/// Reads a part that `write_exr` wrote with a fingerprint: a clear error for any other EXR.
+pub fn read_part(path: &Path) -> anyhow::Result<Part> {
+    use crate::film::{AovSums, ExactSum, Film, PixelSums};
+    use exr::prelude::*;
+    let what = |e: String| anyhow::anyhow!("{}: {e}", path.display());
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| what(format!("not a readable EXR ({e})")))?;
+    let layer = &image.layer_data;
+    let not_a_part =
+        "expected an EXR that `lobe render` or `lobe merge` wrote (with its exact sums and the lobe.part attribute)";
+    let key = Text::from(PART);
+    let part = match layer.attributes.other.get(&key).or_else(|| image.attributes.other.get(&key)) {
+        Some(AttributeValue::Text(t)) => t.to_string(),
+        _ => return Err(what(format!("no {PART} attribute: {not_a_part}"))),
+    };
+    let parsed = part.strip_prefix("samples ").and_then(|rest| {
+        let (range, fingerprint) = rest.split_once(" fingerprint ")?;
+        let (a, b) = range.split_once("..")?;
+        let (a, b) = (a.parse::<u32>().ok()?, b.parse::<u32>().ok()?);
+        (a < b).then(|| ((a, b), fingerprint.to_string()))
+    });
+    let (range, fingerprint) =
+        parsed.ok_or_else(|| what(format!("{PART} = {part:?}: expected \"samples A..B fingerprint F\" with A < B")))?;
+    let (width, height) = (layer.size.width(), layer.size.height());
+    let n = width * height;
+    let find = |name: &str| -> anyhow::Result<Vec<ExactSum>> {
+        let mut value = vec![0u128; n];
+        for w in 0..4 {
+            let channel = format!("{name}.w{w}");
+            let c = layer
+                .channel_data
+                .list
+                .iter()
+                .find(|c| c.name.to_string() == channel)
+                .ok_or_else(|| what(format!("no channel {channel}: {not_a_part}")))?;
+            let FlatSamples::U32(words) = &c.sample_data else {
+                return Err(what(format!("channel {channel} is not UINT: {not_a_part}")));
+            };
+            for (v, &word) in value.iter_mut().zip(words) {
+                *v |= (word as u128) << (32 * w);
+            }
+        }
+        Ok(value.into_iter().map(|v| ExactSum(v as i128)).collect())
+    };
+    let [r, g, b, r2, g2, b2] = ["", "", "", "2", "2", "2"]
+        .into_iter()
+        .zip(["R", "G", "B", "R", "G", "B"])
+        .map(|(sq, c)| find(&format!("{SUM_PREFIX}{sq}.{c}")))
+        .collect::<anyhow::Result<Vec<_>>>()?
+        .try_into()
+        .expect("six channels");
+    let sums = (0..n).map(|i| PixelSums { radiance: [r[i], g[i], b[i]], radiance2: [r2[i], g2[i], b2[i]] }).collect();
+    let has_aovs =
+        layer.channel_data.list.iter().any(|c| c.name.to_string().starts_with(&format!("{SUM_PREFIX}.depth")));
+    let aovs = if has_aovs {
+        let mut f = Vec::new();
+        for name in ["albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "depth.Z"] {
+            f.push(find(&format!("{SUM_PREFIX}.{name}"))?);
+        }
+        (0..n)
+            .map(|i| AovSums {
+                albedo: [f[0][i], f[1][i], f[2][i]],
+                normal: [f[3][i], f[4][i], f[5][i]],
+                depth: f[6][i],
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let film = Film::from_sums(width as u32, height as u32, range.0, range.1 - range.0, sums, aovs, 0, 0);
+    let has = |name: &str| layer.channel_data.list.iter().any(|c| c.name.to_string() == name);
+    let layers = self::Layers {
+        variance: has("variance.R"),
+        albedo: has("albedo.R"),
+        normal: has("normal.X"),
+        depth: has("depth.Z"),
+    };
+    Ok(Part { film, fingerprint, layers })
 }
 
 /// A lat-long environment map from an EXR, scaled by `scale`.

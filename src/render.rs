@@ -17,7 +17,7 @@ pub const TILE: u32 = 16;
 /// Samples per pixel in one pass at most; passes start at 1 and double up to this.
 const MAX_PASS: u32 = 16;
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Options<'a> {
     pub threads: Option<usize>,
     pub time_limit: Option<Duration>,
@@ -25,6 +25,10 @@ pub struct Options<'a> {
     pub interrupt: Option<&'a AtomicBool>,
     /// Keep the first hits' albedo, normal and depth (the EXR's AOV layers).
     pub aovs: bool,
+    /// The sample indices to take of every pixel; all of them, `0..spp`, when none. They are
+    /// the numbers a render of all would draw for those indices (`camera_sample`), so that
+    /// films of ranges add up to that render's (`Film::append`).
+    pub samples: Option<std::ops::Range<u32>>,
 }
 
 /// Why a render stopped before taking all its samples.
@@ -146,10 +150,9 @@ fn render_tile(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
                     tile.nonfinite += 1;
                     continue;
                 }
-                let r = p.radiance.as_dvec3();
-                tile.sums[j] += PixelSums { radiance: r, radiance2: r * r };
+                tile.sums[j] += PixelSums::of(p.radiance);
                 if let Some(a) = tile.aovs.get_mut(j) {
-                    *a += AovSums { albedo: p.albedo.as_dvec3(), normal: p.normal.as_dvec3(), depth: p.depth as f64 };
+                    *a += AovSums::of(p.albedo, p.normal, p.depth);
                 }
             }
         }
@@ -166,7 +169,16 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     // were returned to the system and faulted back in (kernel time 2.5 % of a 4 s render).
     let mut pass_tiles: Vec<Tile> =
         tiles(s.width, s.height).into_iter().map(|(x, y, w, h)| Tile::new(x, y, w, h, options.aovs)).collect();
-    let mut film = Film::new(s.width, s.height, options.aovs);
+    let samples = options.samples.clone().unwrap_or(0..s.spp);
+    anyhow::ensure!(
+        samples.start < samples.end && samples.end <= s.spp,
+        "samples {}..{}: expected a non-empty range within 0..{} (the scene's spp)",
+        samples.start,
+        samples.end,
+        s.spp
+    );
+    let total = samples.end - samples.start;
+    let mut film = Film::starting_at(s.width, s.height, samples.start, options.aovs);
     let stop = || {
         if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
             Some(Stop::Interrupted)
@@ -179,9 +191,9 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     let mut stopped = None;
     let mut pass = 1;
     let (tile_nanos, mut pass_seconds) = (AtomicU64::new(0), 0.0);
-    while film.spp < s.spp {
-        let n = pass.min(s.spp - film.spp);
-        let range = film.spp..film.spp + n;
+    while film.spp < total {
+        let n = pass.min(total - film.spp);
+        let range = samples.start + film.spp..samples.start + film.spp + n;
         let pass_start = Instant::now();
         let finished = pool.install(|| {
             // One tile a job: rayon's adaptive split stops at a few pieces per thread, and a
@@ -207,7 +219,7 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
         }
         pool.install(|| film.add_pass(&pass_tiles, n));
         pass = (2 * pass).min(MAX_PASS);
-        if film.spp < s.spp
+        if film.spp < total
             && let Some(reason) = stop()
         {
             stopped = Some(reason);

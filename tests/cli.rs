@@ -431,7 +431,8 @@ fn a_second_interrupt_exits_at_once_without_writing() {
         "-D",
         "film.height=1024",
     ];
-    let (o, _) = lobe_within(&args, std::time::Duration::from_secs(30), &[(1.5, "-INT"), (1.505, "-INT")]);
+    // 0.3 s apart: within 50 ms a second signal is taken as the first one delivered twice.
+    let (o, _) = lobe_within(&args, std::time::Duration::from_secs(30), &[(1.5, "-INT"), (1.8, "-INT")]);
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("interrupted again"), "{}", stderr(&o));
     let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();

@@ -354,12 +354,12 @@ fn ctrl_c_writes_the_image_so_far() {
     let o = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("interrupted at") && stderr.contains("of 100000 spp"), "{stderr}");
+    assert!(stderr.contains("interrupted at samples 0..") && stderr.contains("of 0..100000"), "{stderr}");
     let image = lobe::output::read_image(&dir.join("out.exr")).unwrap();
     let spp = image.spp.unwrap();
     // Passes are 1, 2, 4, 8, then 16 samples: the count is a pass boundary.
     assert!((15..100000).contains(&spp) && (spp - 15).is_multiple_of(16), "{spp}");
-    assert!(stderr.contains(&format!("interrupted at {spp} of")), "{stderr}");
+    assert!(stderr.contains(&format!("interrupted at samples 0..{spp} of")), "{stderr}");
 }
 
 /// A sample whose value is not finite never reaches the film: it is counted and reported.

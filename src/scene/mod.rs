@@ -2,6 +2,7 @@
 //! integrator reads — camera, settings, materials, primitives in their BVHs, lights.
 
 pub mod file;
+mod fingerprint;
 mod obj;
 mod settings;
 
@@ -99,6 +100,8 @@ pub struct Scene {
     pub triangles: usize,
     /// Warnings met while loading (skipped degenerate triangles, a missing MTL).
     pub warnings: Vec<String>,
+    /// `fingerprint::fingerprint`: what a render's parts must share to be merged.
+    pub fingerprint: String,
 }
 
 /// Collects primitives and their shapes before the BVH is built.
@@ -114,6 +117,8 @@ struct Builder {
     /// (primitive index before the BVH build, radiance)
     emitters: Vec<(u32, Vec3)>,
     warnings: Vec<String>,
+    /// Every file read, in order (meshes, MTLs, maps): their contents are fingerprinted.
+    inputs: Vec<std::path::PathBuf>,
 }
 
 impl Builder {
@@ -144,7 +149,14 @@ impl Builder {
         (self.materials.len() - 1) as u32
     }
 
-    fn finish(self, origin: DVec3, camera: Camera, settings: Settings, environment: Option<Environment>) -> Scene {
+    fn finish(
+        self,
+        origin: DVec3,
+        camera: Camera,
+        settings: Settings,
+        environment: Option<Environment>,
+        fingerprint: String,
+    ) -> Scene {
         let crate::accel::Built { accel, order } = Accel::build(&self.primitives, &self.primitive_shape, self.vertices);
         let mut position = vec![0u32; order.len()];
         for (bvh_index, &original) in order.iter().enumerate() {
@@ -182,6 +194,7 @@ impl Builder {
             lights,
             triangles,
             warnings,
+            fingerprint,
         }
     }
 }
@@ -258,17 +271,23 @@ impl Scene {
     /// Loads a scene from the TOML `text` of the file at `path` (which names it in errors
     /// and anchors relative mesh paths).
     pub fn parse(text: &str, path: &Path, overrides: &Overrides) -> Result<Scene> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
         let file: SceneFile = if overrides.defines.is_empty() {
+            // From the text, not the table: serde's errors then carry the line.
             toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?
         } else {
-            let table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-            settings::file_with_defines(table, &overrides.defines, &format!("{} (after -D overrides)", path.display()))?
+            settings::file_with_defines(
+                &mut table,
+                &overrides.defines,
+                &format!("{} (after -D overrides)", path.display()),
+            )?
         };
         let dir = path.parent().unwrap_or(Path::new("."));
-        Self::from_file(file, dir, overrides).with_context(|| format!("{}", path.display()))
+        Self::from_file(file, &table, dir, overrides).with_context(|| format!("{}", path.display()))
     }
 
-    fn from_file(file: SceneFile, dir: &Path, overrides: &Overrides) -> Result<Scene> {
+    /// The scene of `file`, whose resolved TOML is `resolved` (for its fingerprint).
+    fn from_file(file: SceneFile, resolved: &toml::Table, dir: &Path, overrides: &Overrides) -> Result<Scene> {
         let (camera, origin) = camera(&file.camera)?;
         let settings = Settings::of(&file, overrides)?;
         let mut b = Builder::default();
@@ -313,11 +332,15 @@ impl Scene {
                 let scale = radiance(env.radiance, "environment.radiance")?;
                 Some(match &env.map {
                     None => Environment::Constant(scale),
-                    Some(map) => crate::output::read_environment(&dir.join(map), scale).context("environment.map")?,
+                    Some(map) => {
+                        b.inputs.push(dir.join(map));
+                        crate::output::read_environment(&dir.join(map), scale).context("environment.map")?
+                    }
                 })
             }
         };
-        Ok(b.finish(origin, camera, settings, environment))
+        let fingerprint = fingerprint::fingerprint(resolved, &settings, &b.inputs)?;
+        Ok(b.finish(origin, camera, settings, environment, fingerprint))
     }
 
     /// Bytes held by geometry, BVH and shading data.

@@ -292,6 +292,8 @@ pub fn load(
     rotation: Vec2,
 ) -> Result<()> {
     let Loaded { models, materials, mtl_files } = read(path)?;
+    b.inputs.push(path.to_path_buf());
+    b.inputs.extend(mtl_files.iter().filter(|m| m.is_file()).cloned());
     let mtl_materials = match materials {
         Ok(m) => m,
         // A material from the scene file makes the MTL moot; a missing MTL is a warning, a
@@ -511,11 +513,11 @@ radiance = 15.0
         e2.y,
         e2.z
     );
-    let table: toml::Table = toml::from_str(&text)
+    let mut table: toml::Table = toml::from_str(&text)
         .map_err(|e| anyhow!("{}: cannot frame the mesh in a default scene: {e}", path.display()))?;
     let what = format!("{} (default scene after -D overrides)", path.display());
-    let file = super::settings::file_with_defines(table, &overrides.defines, &what)?;
-    super::Scene::from_file(file, Path::new("."), overrides).with_context(|| format!("{}", path.display()))
+    let file = super::settings::file_with_defines(&mut table, &overrides.defines, &what)?;
+    super::Scene::from_file(file, &table, Path::new("."), overrides).with_context(|| format!("{}", path.display()))
 }
 
 #[cfg(test)]

@@ -158,15 +158,15 @@ pub fn parse_define(s: &str) -> Result<Define> {
 
 /// Applies `defines` to a parsed scene table and reads the result as a scene file; `what`
 /// names the scene in the error.
-pub(super) fn file_with_defines(mut table: toml::Table, defines: &[Define], what: &str) -> Result<SceneFile> {
+pub(super) fn file_with_defines(table: &mut toml::Table, defines: &[Define], what: &str) -> Result<SceneFile> {
     for d in defines {
         let (last, parents) = d.key.split_last().expect("non-empty key path");
-        let mut t = &mut table;
+        let mut t = &mut *table;
         for key in parents {
             let entry = t.entry(key.clone()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
             t = entry.as_table_mut().ok_or_else(|| anyhow!("-D {}: {key} is not a table", d.key.join(".")))?;
         }
         t.insert(last.clone(), d.value.clone());
     }
-    table.try_into().map_err(|e| anyhow!("{what}: {e}"))
+    table.clone().try_into().map_err(|e| anyhow!("{what}: {e}"))
 }

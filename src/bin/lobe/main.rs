@@ -28,6 +28,7 @@ macro_rules! out {
 mod bench;
 mod brdf;
 mod compare;
+mod merge;
 mod render;
 
 /// A Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
@@ -47,6 +48,9 @@ struct Cli {
 enum Command {
     /// Render a scene file (.toml) or a mesh (.obj, with a default camera and light) to EXR.
     Render(render::RenderArgs),
+    /// Merge parts rendered by sample range (`lobe render --samples A..B`) into the EXR that
+    /// one render of all their samples writes, bit for bit.
+    Merge(merge::MergeArgs),
     /// Compare a render A with a reference B: means, RMSE, relative MSE, max error, NaN/Inf
     /// counts and, with a variance image, the per-pixel z-test of Mitsuba 3's render tests.
     /// Exit code 0 when it passes, 1 when not; the last line is the verdict.
@@ -134,6 +138,7 @@ pub(crate) fn check_names<'a>(asked: &[String], known: impl Iterator<Item = &'a 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render::run(args),
+        Command::Merge(args) => merge::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Figures { out, quick, only } => {
             check_names(&only, lobe::figures::FIGURES.iter().map(|f| f.name))?;
