@@ -282,6 +282,32 @@ fn parse_rgb(s: &str) -> Option<Vec3> {
     }
 }
 
+/// The OBJ statements lobe reads: positions, normals, texture coordinates (for `tangent =
+/// "uv"`), faces, objects and groups (tobj splits models by them), materials.
+const OBJ_USED: [&str; 8] = ["v", "vn", "vt", "f", "o", "g", "mtllib", "usemtl"];
+/// The MTL keys lobe reads (`mtl_material`).
+const MTL_USED: [&str; 8] = ["newmtl", "Kd", "Ks", "Ns", "Nu", "Nv", "Ke", "anisor"];
+
+/// One warning for a file's statements that lobe does not use (`d`, `Ni`, `illum`, `s`, …),
+/// each with the line it first appears on, or none when it uses all it has.
+fn ignored_statements(path: &Path, used: &[&str]) -> Option<String> {
+    let text = std::fs::read(path).ok()?;
+    let mut ignored: Vec<(String, usize)> = Vec::new();
+    for (i, line) in text.split(|&b| b == b'\n').enumerate() {
+        let line = String::from_utf8_lossy(line);
+        let Some(key) = line.split_whitespace().next() else { continue };
+        if key.starts_with('#') || used.contains(&key) || ignored.iter().any(|(k, _)| k == key) {
+            continue;
+        }
+        ignored.push((key.to_string(), i + 1));
+    }
+    if ignored.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = ignored.iter().map(|(k, line)| format!("{k} (line {line})")).collect();
+    Some(format!("{}: lobe ignores these statements: {}", path.display(), list.join(", ")))
+}
+
 /// Adds the meshes of `path` to the builder.
 pub fn load(
     b: &mut Builder,
@@ -294,6 +320,11 @@ pub fn load(
     let Loaded { models, materials, mtl_files } = read(path)?;
     b.inputs.push(path.to_path_buf());
     b.inputs.extend(mtl_files.iter().filter(|m| m.is_file()).cloned());
+    b.warnings.extend(ignored_statements(path, &OBJ_USED));
+    // A scene-file material makes the whole MTL moot; otherwise its unused keys are named.
+    if material.is_none() {
+        b.warnings.extend(mtl_files.iter().filter_map(|m| ignored_statements(m, &MTL_USED)));
+    }
     let mtl_materials = match materials {
         Ok(m) => m,
         // A material from the scene file makes the MTL moot; a missing MTL is a warning, a

@@ -136,6 +136,39 @@ fn mtl_materials_and_emitters_load() {
     assert_eq!(s.triangles, 3);
 }
 
+/// What an OBJ or MTL holds that lobe does not use is named once per file, with the line each
+/// key first appears on: a Blender export's `s`, `Ka`, `Ni`, `d`, `illum`, a bump map.
+#[test]
+fn statements_lobe_ignores_are_listed_once_per_file() {
+    let dir = temp_dir("ignored");
+    std::fs::write(
+        dir.join("m.mtl"),
+        "# Blender MTL\nnewmtl a\nNs 250\nKa 1 1 1\nKd 0.8 0.8 0.8\nKs 0.5 0.5 0.5\nNi 1.45\nd 1\nillum 2\nnewmtl b\nKa 0 0 0\nmap_Bump n.png\nd 0.5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("m.obj"),
+        "mtllib m.mtl\no quad\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\ns 1\nusemtl a\nf 1/1/1 2/1/1 3/1/1\nl 1 2\ns off\n",
+    )
+    .unwrap();
+    let text = SMALL.replacen("[materials.b]", "[[shapes]]\ntype = \"mesh\"\nfile = \"m.obj\"\n[materials.b]", 1);
+    let s = Scene::parse(&text, &dir.join("s.toml"), &lobe::scene::Overrides::default())
+        .unwrap_or_else(|e| panic!("{e:#}"));
+    let of = |file: &str| -> Vec<&String> { s.warnings.iter().filter(|w| w.contains(file)).collect() };
+    assert_eq!(of("m.obj").len(), 1, "{:?}", s.warnings);
+    assert!(
+        of("m.obj")[0].ends_with("m.obj: lobe ignores these statements: s (line 8), l (line 11)"),
+        "{:?}",
+        s.warnings
+    );
+    assert_eq!(of("m.mtl").len(), 1, "{:?}", s.warnings);
+    assert!(
+        of("m.mtl")[0].ends_with("m.mtl: lobe ignores these statements: Ka (line 4), Ni (line 7), d (line 8), illum (line 9), map_Bump (line 12)"),
+        "{:?}",
+        s.warnings
+    );
+}
+
 /// A lat-long map of constant 0.5 scaled by 2 lights the scene as a constant environment of
 /// 1 does: the two image means agree within 4 combined standard errors. The map takes light
 /// samples and the constant does not, so this also holds the two estimators to one answer.
