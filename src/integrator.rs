@@ -101,7 +101,7 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
         }
         let sp = scene.shade(&isect, hit, d);
         if depth == 0 {
-            (out.albedo, out.normal, out.depth) = (sp.material.reflectance(), sp.frame.n, isect.t);
+            (out.albedo, out.normal, out.depth) = (sp.material().reflectance(), sp.frame.n, isect.t);
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
@@ -109,7 +109,7 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
             && ls.wi.dot(sp.ng) > 0.0
         {
             let wi = sp.frame.to_local(ls.wi);
-            let e = sp.material.eval(wo, wi);
+            let e = sp.material().eval(wo, wi);
             if e.f != Vec3::ZERO {
                 out.rays += 1;
                 let shadow = ls.shadow_ray(&hit);
@@ -119,7 +119,7 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
             }
         }
         // BRDF sample.
-        let Some(s) = sp.material.sample(wo, sampler.get2()) else { break };
+        let Some(s) = sp.material().sample(wo, sampler.get2()) else { break };
         let wi = sp.frame.to_world(s.wi);
         if wi.dot(sp.ng) <= 0.0 {
             break;

@@ -38,3 +38,4 @@ pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod shading;
+pub mod texture;

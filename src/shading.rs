@@ -61,7 +61,17 @@ pub struct ShadingPoint<'a> {
     pub frame: Frame,
     /// The scene's, not a copy: copying it at every hit cost the Cornell box 2.2 % of its
     /// instructions.
-    pub material: &'a Material,
+    pub scene_material: &'a Material,
+    /// On a textured mesh, the material with this hit's texels for its reflectances.
+    pub textured: Option<Material>,
+}
+
+impl ShadingPoint<'_> {
+    /// The material at this hit.
+    #[inline(always)]
+    pub fn material(&self) -> &Material {
+        self.textured.as_ref().unwrap_or(self.scene_material)
+    }
 }
 
 impl Scene {
@@ -105,7 +115,19 @@ impl Scene {
         } else {
             Frame::from_normal(ns)
         };
-        ShadingPoint { hit, ng, frame, material }
+        // Only a textured mesh pays for texture coordinates and look-ups (its load checked that
+        // it has coordinates).
+        let textured = match (shape.maps.any(), mesh, triangle) {
+            (true, Some(m), Some(t)) => {
+                let uv = m.uvs[t[0] as usize] * (1.0 - hit.uv.x - hit.uv.y)
+                    + m.uvs[t[1] as usize] * hit.uv.x
+                    + m.uvs[t[2] as usize] * hit.uv.y;
+                let texel = |map: Option<u32>| map.map(|i| self.textures[i as usize].eval(uv));
+                Some(material.with_reflectances(texel(shape.maps.rs), texel(shape.maps.rd)))
+            }
+            _ => None,
+        };
+        ShadingPoint { hit, ng, frame, scene_material: material, textured }
     }
 }
 

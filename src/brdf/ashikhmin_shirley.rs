@@ -90,6 +90,13 @@ impl AshikhminShirley {
         })
     }
 
+    /// This material with other reflectances (a texture's, at a hit), its strategy and the
+    /// scene's light sampling kept. Both must be in [0, 1] (textures are checked as they load).
+    pub fn with_reflectances(&self, rs: Vec3, rd: Vec3) -> Self {
+        let m = Self::new(rs, rd, self.nu, self.nv).expect("reflectances in [0, 1], exponents as before");
+        Self { sampling: self.sampling, diffuse_weight: self.diffuse_weight, fresnel: self.fresnel, ..m }
+    }
+
     /// This material with Schlick's term replaced by the constant Rs: a deliberately wrong
     /// BRDF, which exists so that the image regression tests can prove they reject it.
     #[doc(hidden)]

@@ -131,6 +131,19 @@ impl Material {
         }
     }
 
+    /// This material with the reflectances a texture gives at a hit: `rs` and `rd` where given,
+    /// its own otherwise (Lambert has no `rs`).
+    pub fn with_reflectances(&self, rs: Option<Vec3>, rd: Option<Vec3>) -> Self {
+        match self {
+            Material::AshikhminShirley(a) => {
+                Material::AshikhminShirley(a.with_reflectances(rs.unwrap_or(a.rs()), rd.unwrap_or(a.rd())))
+            }
+            Material::Lambert(l) => {
+                Material::Lambert(Lambert::new(rd.unwrap_or(l.rd())).expect("a reflectance in [0, 1]"))
+            }
+        }
+    }
+
     /// Its reflectance at normal incidence, Rs + (1 − Rs) Rd for Ashikhmin–Shirley (the
     /// `albedo` layer's value).
     pub fn reflectance(&self) -> Vec3 {

@@ -94,6 +94,21 @@ impl Rgb {
     }
 }
 
+/// A reflectance: a colour, or `{ texture = "wood.png" }` (PNG, JPEG or EXR, relative to the
+/// scene file), which needs a mesh with texture coordinates.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum Reflectance {
+    Colour(Rgb),
+    Texture(TextureDesc),
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextureDesc {
+    pub texture: PathBuf,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentDesc {
@@ -107,8 +122,8 @@ fn white() -> Rgb {
     Rgb::Grey(1.0)
 }
 
-fn black() -> Rgb {
-    Rgb::Grey(0.0)
+fn black() -> Reflectance {
+    Reflectance::Colour(Rgb::Grey(0.0))
 }
 
 #[derive(Debug, Deserialize)]
@@ -116,14 +131,14 @@ fn black() -> Rgb {
 pub enum MaterialDesc {
     #[serde(rename = "ashikhmin-shirley")]
     AshikhminShirley {
-        rs: Rgb,
+        rs: Reflectance,
         #[serde(default = "black")]
-        rd: Rgb,
+        rd: Reflectance,
         nu: f32,
         nv: f32,
     },
     #[serde(rename = "lambert")]
-    Lambert { rd: Rgb },
+    Lambert { rd: Reflectance },
 }
 
 /// How the tangent u (which carries nu) is laid on a surface.

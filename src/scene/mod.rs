@@ -13,7 +13,7 @@ use crate::brdf::{AshikhminShirley, Lambert, Material};
 use crate::geometry::{Primitive, bounds_of};
 use crate::lights::{AreaLight, Environment, Lights};
 use anyhow::{Context, Result, anyhow, bail};
-use file::{CameraDesc, LightDesc, MaterialDesc, SceneFile, ShapeDesc, TangentDesc, TangentName};
+use file::{CameraDesc, LightDesc, MaterialDesc, Reflectance, SceneFile, ShapeDesc, TangentDesc, TangentName};
 use glam::{DVec3, Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
@@ -74,6 +74,21 @@ pub struct Shape {
     /// (cos, sin) of the tangent's rotation about n.
     pub rotation: Vec2,
     pub mesh: Option<u32>,
+    /// Its material's textures: only a mesh with texture coordinates has any.
+    pub maps: Maps,
+}
+
+/// The textures (indices into `Scene::textures`) that give a material's reflectances at a hit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Maps {
+    pub rs: Option<u32>,
+    pub rd: Option<u32>,
+}
+
+impl Maps {
+    pub fn any(&self) -> bool {
+        self.rs.is_some() || self.rd.is_some()
+    }
 }
 
 /// Per-vertex shading data of a mesh, for its vertices from `first_vertex` on in the
@@ -84,6 +99,8 @@ pub struct Mesh {
     pub first_vertex: u32,
     pub normals: Vec<Vec3>,
     pub tangents: Vec<Vec3>,
+    /// Texture coordinates, kept only where a texture needs them (empty otherwise).
+    pub uvs: Vec<Vec2>,
 }
 
 pub struct Scene {
@@ -95,6 +112,7 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub shapes: Vec<Shape>,
     pub meshes: Vec<Mesh>,
+    pub textures: Vec<crate::texture::Texture>,
     pub accel: Accel,
     pub lights: Lights,
     pub triangles: usize,
@@ -108,6 +126,11 @@ pub struct Scene {
 #[derive(Default)]
 struct Builder {
     materials: Vec<Material>,
+    /// Each material's textures, beside `materials`.
+    maps: Vec<Maps>,
+    textures: Vec<crate::texture::Texture>,
+    /// The file of each texture, to read each once.
+    texture_files: Vec<std::path::PathBuf>,
     shapes: Vec<Shape>,
     meshes: Vec<Mesh>,
     primitives: Vec<Primitive>,
@@ -145,8 +168,35 @@ impl Builder {
     }
 
     fn add_material(&mut self, m: Material) -> u32 {
+        self.add_textured_material(m, Maps::default())
+    }
+
+    fn add_textured_material(&mut self, m: Material, maps: Maps) -> u32 {
         self.materials.push(m);
+        self.maps.push(maps);
         (self.materials.len() - 1) as u32
+    }
+
+    /// The texture in `path`, read the first time it is named.
+    fn texture(&mut self, path: &Path) -> Result<u32> {
+        if let Some(i) = self.texture_files.iter().position(|p| p == path) {
+            return Ok(i as u32);
+        }
+        if !path.is_file() {
+            bail!("{}: no such texture file", path.display());
+        }
+        self.textures.push(crate::texture::Texture::load(path)?);
+        self.texture_files.push(path.to_path_buf());
+        self.inputs.push(path.to_path_buf());
+        Ok((self.textures.len() - 1) as u32)
+    }
+
+    /// Refuses a textured material on a shape without texture coordinates.
+    fn untextured(&self, material: u32, key: &str) -> Result<()> {
+        if self.maps[material as usize].any() {
+            bail!("{key}: its material has a texture: expected a mesh with texture coordinates (vt)");
+        }
+        Ok(())
     }
 
     fn finish(
@@ -190,6 +240,7 @@ impl Builder {
                 .collect(),
             shapes: self.shapes,
             meshes: self.meshes,
+            textures: self.textures,
             accel,
             lights,
             triangles,
@@ -293,8 +344,8 @@ impl Scene {
         let mut b = Builder::default();
         let mut names = std::collections::BTreeMap::new();
         for (name, desc) in &file.materials {
-            let m = material(desc).with_context(|| format!("materials.{name}"))?;
-            names.insert(name.clone(), b.add_material(m));
+            let (m, maps) = material(&mut b, desc, dir).with_context(|| format!("materials.{name}"))?;
+            names.insert(name.clone(), b.add_textured_material(m, maps));
         }
         let lookup = |name: &str, key: &str| {
             names.get(name).copied().ok_or_else(|| {
@@ -322,6 +373,7 @@ impl Scene {
                 tangent: TangentRule::Along(Vec3::X),
                 rotation: Vec2::X,
                 mesh: None,
+                maps: Maps::default(),
             });
             let p = b.add(prim, shape);
             b.emitters.push((p, radiance));
@@ -345,7 +397,9 @@ impl Scene {
 
     /// Bytes held by geometry, BVH and shading data.
     pub fn memory_bytes(&self) -> usize {
-        self.accel.memory_bytes() + self.meshes.iter().map(|m| 12 * (m.normals.len() + m.tangents.len())).sum::<usize>()
+        self.accel.memory_bytes()
+            + self.meshes.iter().map(|m| 12 * (m.normals.len() + m.tangents.len()) + 8 * m.uvs.len()).sum::<usize>()
+            + self.textures.iter().map(crate::texture::Texture::memory_bytes).sum::<usize>()
     }
 }
 
@@ -363,12 +417,28 @@ fn camera(c: &CameraDesc) -> Result<(Camera, DVec3)> {
     Ok((Camera::new(Vec3::ZERO, look_at, vec3(c.up, "camera.up")?, c.fov_y)?, origin))
 }
 
-fn material(desc: &MaterialDesc) -> Result<Material> {
-    Ok(match *desc {
-        MaterialDesc::AshikhminShirley { rs, rd, nu, nv } => {
-            Material::AshikhminShirley(AshikhminShirley::new(rs.to_vec3(), rd.to_vec3(), nu, nv)?)
+/// A scene file's material and its textures (read from `dir`). A textured reflectance takes
+/// 0.5 as the material's own value, which no hit uses: every shape with the material is a
+/// mesh with texture coordinates (`Builder::untextured`).
+fn material(b: &mut Builder, desc: &MaterialDesc, dir: &Path) -> Result<(Material, Maps)> {
+    let mut reflectance = |r: &Reflectance, key: &str| -> Result<(Vec3, Option<u32>)> {
+        match r {
+            Reflectance::Colour(c) => Ok((c.to_vec3(), None)),
+            Reflectance::Texture(t) => {
+                let path = dir.join(&t.texture);
+                Ok((Vec3::splat(0.5), Some(b.texture(&path).with_context(|| format!("{key}.texture"))?)))
+            }
         }
-        MaterialDesc::Lambert { rd } => Material::Lambert(Lambert::new(rd.to_vec3())?),
+    };
+    Ok(match desc {
+        MaterialDesc::AshikhminShirley { rs, rd, nu, nv } => {
+            let ((rs, rs_map), (rd, rd_map)) = (reflectance(rs, "rs")?, reflectance(rd, "rd")?);
+            (Material::AshikhminShirley(AshikhminShirley::new(rs, rd, *nu, *nv)?), Maps { rs: rs_map, rd: rd_map })
+        }
+        MaterialDesc::Lambert { rd } => {
+            let (rd, rd_map) = reflectance(rd, "rd")?;
+            (Material::Lambert(Lambert::new(rd)?), Maps { rs: None, rd: rd_map })
+        }
     })
 }
 
@@ -420,9 +490,15 @@ fn add_shape(
     match desc {
         ShapeDesc::Sphere { center, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
+            b.untextured(material, key)?;
             let tangent = tangent_rule(*tangent, TangentRule::Around(Vec3::Y), key)?;
-            let shape =
-                b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let shape = b.add_shape(Shape {
+                material,
+                tangent,
+                rotation: rotation(*tangent_rotation, key)?,
+                mesh: None,
+                maps: Maps::default(),
+            });
             let prim = Primitive::Sphere {
                 center: point(*center, origin, MAX_EXTENT, &format!("{key}.center"))?,
                 radius: radius_of(*radius, key)?,
@@ -431,14 +507,20 @@ fn add_shape(
         }
         ShapeDesc::Cylinder { base, axis, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
+            b.untextured(material, key)?;
             let axis = extent(Vec3::from_array(*axis), &format!("{key}.axis"))?;
             let height = axis.length();
             if !(height > 0.0) {
                 bail!("{key}.axis is zero: expected the vector from the bottom centre to the top centre");
             }
             let tangent = tangent_rule(*tangent, TangentRule::Around(axis / height), key)?;
-            let shape =
-                b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let shape = b.add_shape(Shape {
+                material,
+                tangent,
+                rotation: rotation(*tangent_rotation, key)?,
+                mesh: None,
+                maps: Maps::default(),
+            });
             let prim = Primitive::Cylinder {
                 base: point(*base, origin, MAX_EXTENT, &format!("{key}.base"))?,
                 axis: axis / height,
@@ -449,11 +531,17 @@ fn add_shape(
         }
         ShapeDesc::Quad { corner, edge1, edge2, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
+            b.untextured(material, key)?;
             let prim = quad(point(*corner, origin, MAX_EXTENT, &format!("{key}.corner"))?, *edge1, *edge2, key)?;
             let Primitive::Quad { edge1, .. } = prim else { unreachable!() };
             let tangent = tangent_rule(*tangent, TangentRule::Along(edge1.normalize()), key)?;
-            let shape =
-                b.add_shape(Shape { material, tangent, rotation: rotation(*tangent_rotation, key)?, mesh: None });
+            let shape = b.add_shape(Shape {
+                material,
+                tangent,
+                rotation: rotation(*tangent_rotation, key)?,
+                mesh: None,
+                maps: Maps::default(),
+            });
             b.add(prim, shape);
         }
         ShapeDesc::Mesh { file, material, translate, scale, rotate_y, tangent, tangent_rotation } => {

@@ -248,7 +248,7 @@ fn mtl_material(m: &tobj::Material, mtl: &str) -> Result<(Material, Option<Vec3>
             .transpose()
     };
     let rd = rgb(m.diffuse).unwrap_or(Vec3::splat(0.5));
-    let material = if m.specular.is_some() || m.shininess.is_some() {
+    let material = if m.specular.is_some() || m.shininess.is_some() || m.specular_texture.is_some() {
         let n = m.shininess.unwrap_or(0.0);
         let (nu, nv) = (param("Nu")?.unwrap_or(n), param("Nv")?.unwrap_or(n));
         let rs = rgb(m.specular).unwrap_or(Vec3::splat(0.04));
@@ -273,6 +273,41 @@ fn mtl_material(m: &tobj::Material, mtl: &str) -> Result<(Material, Option<Vec3>
     Ok((material, emission, rotation))
 }
 
+/// The textures of MTL material `m` (`map_Kd` → Rd, `map_Ks` → Rs), read relative to the MTL
+/// that names them. A texture that is missing or unreadable, or given with options (`-s`,
+/// `-o`, …, which lobe does not model), is an error naming the MTL file and line.
+fn mtl_maps(b: &mut Builder, m: &tobj::Material, mtl_files: &[PathBuf]) -> Result<super::Maps> {
+    let mut map = |key: &str, value: &Option<String>| -> Result<Option<u32>> {
+        let Some(name) = value else { return Ok(None) };
+        let (mtl, line) = mtl_files
+            .iter()
+            .find_map(|f| mtl_line(f, &m.name, key).map(|line| (f.clone(), line)))
+            .unwrap_or_else(|| (mtl_files.first().cloned().unwrap_or_default(), 0));
+        let at = format!("{}:{line}: {key} {name}", mtl.display());
+        if name.trim_start().starts_with('-') {
+            bail!("{at}: texture options (-s, -o, -bm, …) are not supported: expected a file name alone");
+        }
+        let dir = mtl.parent().unwrap_or(Path::new("."));
+        b.texture(&dir.join(name.trim())).map(Some).with_context(|| at.clone())
+    };
+    Ok(super::Maps { rd: map("map_Kd", &m.diffuse_texture)?, rs: map("map_Ks", &m.specular_texture)? })
+}
+
+/// The line (from 1) of `key` within material `name` of the MTL at `path`.
+fn mtl_line(path: &Path, name: &str, key: &str) -> Option<usize> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut current = None;
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("newmtl") => current = Some(words.collect::<Vec<_>>().join(" ")),
+            Some(k) if k == key && current.as_deref() == Some(name) => return Some(i + 1),
+            _ => {}
+        }
+    }
+    None
+}
+
 fn parse_rgb(s: &str) -> Option<Vec3> {
     let v: Vec<f32> = s.split_whitespace().map(|x| x.parse().ok()).collect::<Option<_>>()?;
     match v.as_slice() {
@@ -286,7 +321,7 @@ fn parse_rgb(s: &str) -> Option<Vec3> {
 /// "uv"`), faces, objects and groups (tobj splits models by them), materials.
 const OBJ_USED: [&str; 8] = ["v", "vn", "vt", "f", "o", "g", "mtllib", "usemtl"];
 /// The MTL keys lobe reads (`mtl_material`).
-const MTL_USED: [&str; 8] = ["newmtl", "Kd", "Ks", "Ns", "Nu", "Nv", "Ke", "anisor"];
+const MTL_USED: [&str; 10] = ["newmtl", "Kd", "Ks", "Ns", "Nu", "Nv", "Ke", "anisor", "map_Kd", "map_Ks"];
 
 /// One warning for a file's statements that lobe does not use (`d`, `Ni`, `illum`, `s`, …),
 /// each with the line it first appears on, or none when it uses all it has.
@@ -342,7 +377,8 @@ pub fn load(
     let mut converted = Vec::with_capacity(mtl_materials.len());
     for m in &mtl_materials {
         let (mat, emission, rot) = mtl_material(m, &mtl_name)?;
-        converted.push((b.add_material(mat), emission, rot));
+        let maps = mtl_maps(b, m, &mtl_files)?;
+        converted.push((b.add_textured_material(mat, maps), emission, rot));
     }
     let default = b.add_material(default_material());
     let q = t.rotation();
@@ -388,6 +424,14 @@ pub fn load(
         }
         let uvs: Vec<Vec2> = mesh.texcoords.chunks_exact(2).map(|u| Vec2::new(u[0], u[1])).collect();
         let has_uvs = uvs.len() == positions.len();
+        let maps = b.maps[mat as usize];
+        if maps.any() && !has_uvs {
+            bail!(
+                "{}: object `{}`: its material has a texture: expected texture coordinates (vt) on every vertex",
+                path.display(),
+                model.name
+            );
+        }
         // The vertices in space-filling-curve order, so that a BVH leaf's vertices lie close
         // in memory (docs/performance.md measures it).
         let (order, rank) = spatial_order(&positions);
@@ -432,8 +476,9 @@ pub fn load(
         }
         let tangent = rule.unwrap_or(if has_uvs { TangentRule::Uv } else { TangentRule::Around(Vec3::Y) });
         let rotation = rot.map_or(rotation, |deg| Vec2::new(deg.to_radians().cos(), deg.to_radians().sin()));
-        b.add_shape(Shape { material: mat, tangent, rotation, mesh: Some(mesh_index) });
-        b.meshes.push(Mesh { first_vertex, normals, tangents });
+        b.add_shape(Shape { material: mat, tangent, rotation, mesh: Some(mesh_index), maps });
+        let uvs = if maps.any() { uvs } else { Vec::new() };
+        b.meshes.push(Mesh { first_vertex, normals, tangents, uvs });
     }
     if skipped > 0 {
         b.warnings.push(format!("{}: skipped {skipped} degenerate (zero-area) triangles", path.display()));

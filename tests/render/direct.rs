@@ -76,7 +76,7 @@ fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
                 return DVec3::ZERO;
             }
             let wl = sp.frame.to_local(wi);
-            (sp.material.f(wo, wl) * (5.0 * wl.z.max(0.0) * cos_l / d2)).as_dvec3() * area
+            (sp.material().f(wo, wl) * (5.0 * wl.z.max(0.0) * cos_l / d2)).as_dvec3() * area
         },
         &[(DVec2::ZERO, DVec2::ONE)],
         1e-5,

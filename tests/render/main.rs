@@ -12,6 +12,7 @@ mod regression;
 mod roulette;
 mod stability;
 mod stripes;
+mod textures;
 
 use lobe::film::Film;
 use lobe::render::{Options, render};
