@@ -192,3 +192,42 @@ radiance = 10.0
         assert_eq!(shadowed, 0, "ground of {size} m: {shadowed} of 2000 shadow rays stopped short of the light");
     }
 }
+
+/// A quad light emits from one side only, and lights nothing behind it: a sphere below a
+/// light that faces up stays black, to the bit. BRDF samples that reach the light's back find
+/// no emission (made two-sided, `Lights::emitted` fails this test); a light sample from its
+/// back is refused twice over (`Lights::sample` returns none, and the power heuristic gives a
+/// density ≤ 0 no weight), so cargo-mutants' `||` → `&&` in that refusal changes nothing.
+#[test]
+fn nothing_behind_a_one_sided_light_is_lit() {
+    let s = scene(
+        r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 40.0
+[film]
+width = 24
+height = 24
+[materials.m]
+type = "lambert"
+rd = 0.8
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+[[lights]]
+type = "quad"
+corner = [-1.0, 1.5, -1.0]
+edge1 = [0.0, 0.0, 2.0]
+edge2 = [2.0, 0.0, 0.0]
+radiance = 5.0
+[render]
+spp = 16
+max_bounces = 1
+"#,
+    );
+    let film = render_film(&s, 2);
+    assert!(film.mean().iter().all(|p| *p == Vec3::ZERO), "light reached the sphere from the back of a one-sided quad");
+}

@@ -45,12 +45,16 @@ fn the_default_keeps_most_of_the_best_single_strategys_efficiency() {
     // (Rs, Rd, nu = nv, lit): a broad metal, a broad coated lobe, the furnace sphere,
     // and sharp weak lobes over a diffuse term under a light. The former default gave
     // 0.23, 0.25, 0.47–0.60 (measured by `lobe converge`), 0.33 and 0.57 of the best here.
+    // Last, a sharp lobe over a diffuse term in the furnace, where the mixture is 30× ahead
+    // of both and `lobe` 0.2× the best: the rule must not take the furnace for a lit scene
+    // (with `Lights::sample_all_direct_light` always true, it does, and fails here).
     for (rs, rd, n, lit) in [
         (0.9, 0.0, 1.0, false),
         (0.3, 0.2, 1.0, false),
         (0.05, 0.7, 5.0, false),
         (0.05, 0.2, 1e4, true),
         (0.02, 0.2, 1e3, true),
+        (0.05, 0.7, 1e3, false),
     ] {
         let text = sphere(rs, rd, n, lit);
         let (mis, se_mis) = efficiency(&text, Sampling::Mis);
