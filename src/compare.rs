@@ -231,7 +231,10 @@ fn block_sides(width: usize, height: usize) -> impl Iterator<Item = usize> {
 }
 
 /// A false-colour picture of the error: |z| / threshold (with a variance) or the relative
-/// error ×10 (without), 0 black, 1 red, ≥ 2 yellow-white.
+/// error ×10 (without), 0 black, 1 red, ≥ 2 yellow-white. The threshold is the Šidák level
+/// over every pixel and channel, not the count rule's per-pixel level: a pixel red here is
+/// significant on its own, where 1 % of a correct image's pixels pass the per-pixel level and
+/// would speckle the picture.
 pub fn error_colours(a: &Image, b: &Image, noise: Option<Noise>) -> Image {
     let threshold = sidak_z(ALPHA, 3 * a.rgb.len());
     let rgb = a
