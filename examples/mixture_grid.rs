@@ -14,7 +14,7 @@
 //! (deterministic): efficiency = 1 / (relMSE × rays).
 
 use lobe::brdf::Sampling;
-use lobe::converge::VarianceError;
+use lobe::converge::{VarianceError, mixture_scene};
 use lobe::render::{Options, render};
 use lobe::sampler::SamplerKind;
 use lobe::scene::{Overrides, Scene};
@@ -65,22 +65,6 @@ const HELD_OUT: Grid = Grid {
 const SPP: u32 = 64;
 const SIDE: u32 = 48;
 
-/// The scene's text for one material; `lit` is the quad-light scene, else the furnace.
-fn scene_text(rs: f32, rd: f32, nu: f32, nv: f32, lit: bool) -> String {
-    let lighting = if lit {
-        "[[lights]]\ntype = \"quad\"\ncorner = [-1.0, 2.0, 2.0]\nedge1 = [2.0, 0.0, 0.0]\nedge2 = [0.0, -0.5, 1.0]\nradiance = 5.0\n"
-    } else {
-        "[environment]\nradiance = 1.0\n"
-    };
-    format!(
-        "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 32.0\n\
-         [film]\nwidth = {SIDE}\nheight = {SIDE}\n{lighting}\
-         [materials.m]\ntype = \"ashikhmin-shirley\"\nrs = {rs}\nrd = {rd}\nnu = {nu}\nnv = {nv}\n\
-         [[shapes]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n\
-         [render]\nspp = {SPP}\nmax_bounces = 8\n"
-    )
-}
-
 /// 1 / (relMSE × rays) of one render, relMSE from the variance layer (see the module docs).
 fn efficiency(text: &str, path: &Path, size: Option<(u32, u32)>, sampling: Sampling) -> f64 {
     let overrides = Overrides {
@@ -123,7 +107,7 @@ fn main() {
         for &rs in grid.rs {
             for &rd in grid.rd {
                 for &(nu, nv) in grid.exponents {
-                    let text = scene_text(rs, rd, nu, nv, lit);
+                    let text = mixture_scene(rs, rd, nu, nv, lit, SIDE, SPP);
                     let effs: Vec<f64> =
                         strategies.iter().map(|&s| efficiency(&text, Path::new("mixture.toml"), None, s)).collect();
                     let scene = if lit { "direct" } else { "furnace" };

@@ -90,6 +90,24 @@ impl VarianceError {
     }
 }
 
+/// The scenes of the mixture grid (docs/accuracy.md, `examples/mixture_grid.rs`,
+/// `tests/render/mixture.rs`): a unit sphere of one Ashikhmin–Shirley material, seen whole,
+/// in a white furnace or (`lit`) under a quad light over a black sky.
+pub fn mixture_scene(rs: f32, rd: f32, nu: f32, nv: f32, lit: bool, side: u32, spp: u32) -> String {
+    let lighting = if lit {
+        "[[lights]]\ntype = \"quad\"\ncorner = [-1.0, 2.0, 2.0]\nedge1 = [2.0, 0.0, 0.0]\nedge2 = [0.0, -0.5, 1.0]\nradiance = 5.0\n"
+    } else {
+        "[environment]\nradiance = 1.0\n"
+    };
+    format!(
+        "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 32.0\n\
+         [film]\nwidth = {side}\nheight = {side}\n{lighting}\
+         [materials.m]\ntype = \"ashikhmin-shirley\"\nrs = {rs}\nrd = {rd}\nnu = {nu}\nnv = {nv}\n\
+         [[shapes]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n\
+         [render]\nspp = {spp}\nmax_bounces = 8\n"
+    )
+}
+
 /// Renders the scene (at the reference's resolution, seed `seed`) for each strategy, sampler
 /// (none named: the scene's own) and spp.
 pub fn converge(

@@ -137,19 +137,28 @@ pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers, fingerpr
     write_atomically(path, |tmp| image.write().to_file(tmp).with_context(|| format!("cannot write {}", path.display())))
 }
 
-/// Reads a part that `write_exr` wrote with a fingerprint: a clear error for any other EXR.
-pub fn read_part(path: &Path) -> anyhow::Result<Part> {
-    use crate::film::{AovSums, ExactSum, Film, PixelSums};
+/// An EXR's first layer, every channel and attribute: what `read_image` and `read_part` read.
+fn read_exr(
+    path: &Path,
+) -> std::result::Result<exr::image::Image<exr::image::Layer<exr::image::AnyChannels<exr::image::FlatSamples>>>, String>
+{
     use exr::prelude::*;
-    let what = |e: String| anyhow::anyhow!("{}: {e}", path.display());
-    let image = read()
+    read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .map_err(|e| what(format!("not a readable EXR ({e})")))?;
+        .map_err(|e| e.to_string())
+}
+
+/// Reads a part that `write_exr` wrote with a fingerprint: a clear error for any other EXR.
+pub fn read_part(path: &Path) -> anyhow::Result<Part> {
+    use crate::film::{AovSums, ExactSum, Film, PixelSums};
+    use exr::prelude::*;
+    let what = |e: String| anyhow::anyhow!("{}: {e}", path.display());
+    let image = read_exr(path).map_err(|e| what(format!("not a readable EXR ({e})")))?;
     let layer = &image.layer_data;
     let not_a_part =
         "expected an EXR that `lobe render` or `lobe merge` wrote (with its exact sums and the lobe.part attribute)";
@@ -294,14 +303,7 @@ pub fn check_extension(flag: &str, path: &Path, ext: &str) -> Result<()> {
 /// attribute when present. The one EXR reader: images, references and environment maps.
 pub fn read_image(path: &Path) -> Result<Image> {
     use exr::prelude::*;
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
+    let image = read_exr(path).map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
     let layer = &image.layer_data;
     let (width, height) = (layer.size.width(), layer.size.height());
     let channel = |name: &str| -> Option<Vec<f32>> {

@@ -191,12 +191,13 @@ impl Builder {
         Ok((self.textures.len() - 1) as u32)
     }
 
-    /// Refuses a textured material on a shape without texture coordinates.
-    fn untextured(&self, material: u32, key: &str) -> Result<()> {
+    /// A sphere's, cylinder's or quad's shape. They have no texture coordinates, so a textured
+    /// material is refused.
+    fn add_analytic_shape(&mut self, material: u32, tangent: TangentRule, rotation: Vec2, key: &str) -> Result<u32> {
         if self.maps[material as usize].any() {
             bail!("{key}: its material has a texture: expected a mesh with texture coordinates (vt)");
         }
-        Ok(())
+        Ok(self.add_shape(Shape { material, tangent, rotation, mesh: None, maps: Maps::default() }))
     }
 
     fn finish(
@@ -490,15 +491,8 @@ fn add_shape(
     match desc {
         ShapeDesc::Sphere { center, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
-            b.untextured(material, key)?;
             let tangent = tangent_rule(*tangent, TangentRule::Around(Vec3::Y), key)?;
-            let shape = b.add_shape(Shape {
-                material,
-                tangent,
-                rotation: rotation(*tangent_rotation, key)?,
-                mesh: None,
-                maps: Maps::default(),
-            });
+            let shape = b.add_analytic_shape(material, tangent, rotation(*tangent_rotation, key)?, key)?;
             let prim = Primitive::Sphere {
                 center: point(*center, origin, MAX_EXTENT, &format!("{key}.center"))?,
                 radius: radius_of(*radius, key)?,
@@ -507,20 +501,13 @@ fn add_shape(
         }
         ShapeDesc::Cylinder { base, axis, radius, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
-            b.untextured(material, key)?;
             let axis = extent(Vec3::from_array(*axis), &format!("{key}.axis"))?;
             let height = axis.length();
             if !(height > 0.0) {
                 bail!("{key}.axis is zero: expected the vector from the bottom centre to the top centre");
             }
             let tangent = tangent_rule(*tangent, TangentRule::Around(axis / height), key)?;
-            let shape = b.add_shape(Shape {
-                material,
-                tangent,
-                rotation: rotation(*tangent_rotation, key)?,
-                mesh: None,
-                maps: Maps::default(),
-            });
+            let shape = b.add_analytic_shape(material, tangent, rotation(*tangent_rotation, key)?, key)?;
             let prim = Primitive::Cylinder {
                 base: point(*base, origin, MAX_EXTENT, &format!("{key}.base"))?,
                 axis: axis / height,
@@ -531,17 +518,10 @@ fn add_shape(
         }
         ShapeDesc::Quad { corner, edge1, edge2, material, tangent, tangent_rotation } => {
             let material = lookup(material, key)?;
-            b.untextured(material, key)?;
             let prim = quad(point(*corner, origin, MAX_EXTENT, &format!("{key}.corner"))?, *edge1, *edge2, key)?;
             let Primitive::Quad { edge1, .. } = prim else { unreachable!() };
             let tangent = tangent_rule(*tangent, TangentRule::Along(edge1.normalize()), key)?;
-            let shape = b.add_shape(Shape {
-                material,
-                tangent,
-                rotation: rotation(*tangent_rotation, key)?,
-                mesh: None,
-                maps: Maps::default(),
-            });
+            let shape = b.add_analytic_shape(material, tangent, rotation(*tangent_rotation, key)?, key)?;
             b.add(prim, shape);
         }
         ShapeDesc::Mesh { file, material, translate, scale, rotate_y, tangent, tangent_rotation } => {

@@ -3,28 +3,11 @@
 //! `mis` must keep 0.8 × the efficiency of the better of `lobe` and `cosine`.
 
 use lobe::brdf::Sampling;
-use lobe::converge::VarianceError;
+use lobe::converge::{VarianceError, mixture_scene};
 use lobe::render::{Options, render};
 use lobe::sampler::SamplerKind;
 use lobe::scene::{Overrides, Scene};
 use std::path::Path;
-
-/// A unit sphere of one material seen whole, in a white furnace or under a quad light over a
-/// black sky (the grid's two scenes).
-fn sphere(rs: f32, rd: f32, n: f32, lit: bool) -> String {
-    let lighting = if lit {
-        "[[lights]]\ntype = \"quad\"\ncorner = [-1.0, 2.0, 2.0]\nedge1 = [2.0, 0.0, 0.0]\nedge2 = [0.0, -0.5, 1.0]\nradiance = 5.0\n"
-    } else {
-        "[environment]\nradiance = 1.0\n"
-    };
-    format!(
-        "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 32.0\n\
-         [film]\nwidth = 96\nheight = 96\n{lighting}\
-         [materials.m]\ntype = \"ashikhmin-shirley\"\nrs = {rs}\nrd = {rd}\nnu = {n}\nnv = {n}\n\
-         [[shapes]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n\
-         [render]\nspp = 64\nmax_bounces = 8\n"
-    )
-}
 
 /// 1 / (relMSE × rays) and relMSE's relative standard error.
 fn efficiency(text: &str, sampling: Sampling) -> (f64, f64) {
@@ -56,7 +39,7 @@ fn the_default_keeps_most_of_the_best_single_strategys_efficiency() {
         (0.02, 0.2, 1e3, true),
         (0.05, 0.7, 1e3, false),
     ] {
-        let text = sphere(rs, rd, n, lit);
+        let text = mixture_scene(rs, rd, n, n, lit, 96, 64);
         let (mis, se_mis) = efficiency(&text, Sampling::Mis);
         let (lobe, se_lobe) = efficiency(&text, Sampling::Lobe);
         let (cosine, se_cosine) = efficiency(&text, Sampling::Cosine);
