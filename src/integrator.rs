@@ -65,7 +65,8 @@ impl Tracer for Accel {
 }
 
 /// Traces one path from `o` along the unit `d`, its rays answered by `tracer` (in a render,
-/// `scene.accel`).
+/// `scene.accel`). Inlined into each instruction set's copy of the render loop (`isa`).
+#[inline(always)]
 pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
     let settings = &scene.settings;
     let lights = &scene.lights;

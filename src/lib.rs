@@ -28,6 +28,7 @@ pub mod film;
 pub mod geometry;
 pub mod image;
 pub mod integrator;
+pub mod isa;
 pub mod lights;
 pub mod output;
 pub mod parts;

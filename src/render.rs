@@ -4,6 +4,7 @@
 
 use crate::film::{AovSums, Film, PixelSums, Tile};
 use crate::integrator::{PathSample, Tracer, trace};
+use crate::isa::Isa;
 use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::Vec2;
@@ -29,6 +30,8 @@ pub struct Options<'a> {
     /// the numbers a render of all would draw for those indices (`camera_sample`), so that
     /// films of ranges add up to that render's (`Film::append`).
     pub samples: Option<std::ops::Range<u32>>,
+    /// The instruction set to render with; none: `Isa::from_env` (`LOBE_ISA`, or the widest).
+    pub isa: Option<Isa>,
 }
 
 /// Why a render stopped before taking all its samples.
@@ -47,6 +50,7 @@ pub struct Rendered {
     /// on top of what the host's contention takes (`bench/scaling.sh` measures that apart).
     pub busy: f64,
     pub stopped: Option<Stop>,
+    pub isa: Isa,
 }
 
 /// What `lobe render` reports of a render: the fields of `--stats`, and its summary line.
@@ -63,6 +67,8 @@ pub struct RenderStats {
     pub threads: usize,
     /// `Rendered::busy`.
     pub busy: f64,
+    /// The instruction set the render loop ran with (`isa::Isa`).
+    pub isa: &'static str,
     pub primitives: usize,
     pub triangles: usize,
     pub memory_bytes: usize,
@@ -84,6 +90,7 @@ impl RenderStats {
             rays_per_second: film.rays as f64 / rendered.seconds,
             threads: rendered.threads,
             busy: rendered.busy,
+            isa: rendered.isa.name(),
             primitives: scene.accel.primitive_count(),
             triangles: scene.triangles,
             memory_bytes: scene.memory_bytes(),
@@ -94,7 +101,7 @@ impl RenderStats {
     /// The one line `lobe render` ends with (before naming what it wrote).
     pub fn summary(&self) -> String {
         format!(
-            "{}×{} at {} spp in {:.2} s: {:.2} M samples/s, {:.2} Mrays/s; {} threads {:.1} % busy; BVH {:.3} s over {} primitives ({} triangles); {:.1} MiB; {} non-finite samples dropped",
+            "{}×{} at {} spp in {:.2} s: {:.2} M samples/s, {:.2} Mrays/s; {} threads {:.1} % busy, {}; BVH {:.3} s over {} primitives ({} triangles); {:.1} MiB; {} non-finite samples dropped",
             self.width,
             self.height,
             self.spp,
@@ -103,6 +110,7 @@ impl RenderStats {
             self.rays_per_second / 1e6,
             self.threads,
             100.0 * self.busy,
+            self.isa,
             self.build_seconds,
             self.primitives,
             self.triangles,
@@ -135,8 +143,35 @@ pub fn camera_sample(scene: &Scene, tracer: &impl Tracer, px: u32, py: u32, k: u
     trace(scene, tracer, scene.camera.position, d, &mut sampler)
 }
 
-/// Renders `samples` of every pixel of `tile` into its sums, which it clears first.
-fn render_tile(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
+/// Renders `samples` of every pixel of `tile` into its sums, which it clears first, with the
+/// render loop compiled for `isa` (which the CPU must have: `Isa::available`).
+fn render_tile(isa: Isa, scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+        fn avx2(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
+            render_tile_for(scene, tile, samples)
+        }
+        #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,avx512f,avx512vl,avx512bw,avx512dq,avx512cd")]
+        fn avx512(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
+            render_tile_for(scene, tile, samples)
+        }
+        debug_assert!(isa.available());
+        // SAFETY: `render` only picks a path that `Isa::available` found on this CPU.
+        match isa {
+            Isa::Avx512 => return unsafe { avx512(scene, tile, samples) },
+            Isa::Avx2 => return unsafe { avx2(scene, tile, samples) },
+            Isa::Sse2 => {}
+        }
+    }
+    let _ = isa;
+    render_tile_for(scene, tile, samples)
+}
+
+/// `render_tile`'s body, inlined into each instruction set's copy (with `camera_sample` and the
+/// integrator's `trace`), so that all of it is compiled for that set.
+#[inline(always)]
+fn render_tile_for(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
     tile.clear();
     let (x0, y0, w, h) = (tile.x0, tile.y0, tile.width, tile.height);
     for y in 0..h {
@@ -162,6 +197,13 @@ fn render_tile(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
 /// Renders `scene`; `progress` is told each finished tile's pixel-samples.
 pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<Rendered> {
     let s = &scene.settings;
+    let isa = match options.isa {
+        Some(isa) if isa.available() => isa,
+        Some(isa) => {
+            anyhow::bail!("the {} path: this CPU does not have it (its widest is {})", isa.name(), Isa::best().name())
+        }
+        None => Isa::from_env()?,
+    };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads.unwrap_or(0)).build()?;
     let start = Instant::now();
     let deadline = options.time_limit.map(|t| start + t);
@@ -205,7 +247,7 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
                     return false;
                 }
                 let tile_start = Instant::now();
-                render_tile(scene, tile, range.clone());
+                render_tile(isa, scene, tile, range.clone());
                 tile_nanos.fetch_add(tile_start.elapsed().as_nanos() as u64, Ordering::Relaxed);
                 progress((tile.width * tile.height * n) as u64);
                 true
@@ -229,5 +271,5 @@ pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) 
     let threads = pool.current_num_threads();
     let busy =
         if pass_seconds > 0.0 { tile_nanos.into_inner() as f64 * 1e-9 / (threads as f64 * pass_seconds) } else { 1.0 };
-    Ok(Rendered { film, seconds: start.elapsed().as_secs_f64(), threads, busy, stopped })
+    Ok(Rendered { film, seconds: start.elapsed().as_secs_f64(), threads, busy, stopped, isa })
 }

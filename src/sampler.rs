@@ -154,7 +154,7 @@ impl Sampler {
         to_unit(laine_karras(self.shuffled_index(shuffle), sx).reverse_bits())
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn get2(&mut self) -> Vec2 {
         if self.kind == SamplerKind::Independent || self.dimension >= STRATIFIED_DIMENSIONS {
             return Vec2::new(self.rng.random(), self.rng.random());

@@ -179,6 +179,7 @@ fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
             "build_seconds",
             "busy",
             "height",
+            "isa",
             "memory_bytes",
             "nonfinite_samples",
             "primitives",
@@ -196,6 +197,7 @@ fn render_writes_the_exr_png_and_stats_it_was_asked_for() {
         (stats["width"].as_u64(), stats["spp"].as_u64(), stats["nonfinite_samples"].as_u64()),
         (Some(20), Some(6), Some(0))
     );
+    assert_eq!(stats["isa"].as_str(), Some(lobe::isa::Isa::best().name()), "the widest path by default");
     // A share of the threads' time, which no clock's granularity may push past 1.
     assert_eq!(stats["threads"].as_u64(), Some(2));
     let busy = stats["busy"].as_f64().unwrap();

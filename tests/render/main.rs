@@ -5,6 +5,7 @@ mod direct;
 mod emitters;
 mod environment;
 mod furnace;
+mod isa;
 mod loading;
 mod mixture;
 mod policy;

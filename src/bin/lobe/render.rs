@@ -45,6 +45,10 @@ pub struct RenderArgs {
     /// Worker threads; default: one per core. The image is identical for any count.
     #[arg(long)]
     threads: Option<usize>,
+    /// The instruction set of the render loop; default: the LOBE_ISA variable's, or else the
+    /// widest this CPU has. The image is identical for each (the summary line names it).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["sse2", "avx2", "avx512"]))]
+    isa: Option<String>,
     /// Stop after this many seconds, at a sample boundary, and write what is done (which
     /// --resume continues).
     #[arg(long, allow_negative_numbers = true)]
@@ -105,6 +109,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Some(t) if !(t > 0.0 && t.is_finite()) => bail!("--time-limit {t}: expected a positive number of seconds"),
         t => t.map(std::time::Duration::from_secs_f64),
     };
+    let isa = args.isa.as_deref().map(|name| lobe::isa::Isa::named(name, "--isa")).transpose()?;
     if args.threads == Some(0) {
         bail!("--threads 0: expected at least 1");
     }
@@ -173,6 +178,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         threads: args.threads,
         time_limit,
         interrupt: Some(interrupt),
+        isa,
         aovs,
         samples: Some(todo.clone()),
     };

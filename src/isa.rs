@@ -1,0 +1,83 @@
+//! The instruction sets the render loop is compiled for, one of which is chosen at run time:
+//! a plain `cargo build --release` binary runs the widest this CPU has. `LOBE_ISA` (sse2,
+//! avx2, avx512) or `lobe render --isa` forces one, so that tests and benchmarks can run each
+//! on one machine.
+//!
+//! Each is the same Rust code (`render::render_tile`, with the integrator inlined into it)
+//! compiled under `#[target_feature]`: wider registers and VEX/EVEX encodings, not a different
+//! algorithm. None lets the compiler fuse a multiply and an add (Rust never contracts float
+//! expressions), so every path computes the same bits: `tests/render/isa.rs` checks it.
+
+use anyhow::{Result, bail};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// x86-64's baseline (SSE2); on other architectures, their baseline.
+    Sse2,
+    /// AVX2 with FMA, BMI1/2, LZCNT and POPCNT (x86-64-v3).
+    Avx2,
+    /// AVX-512 F, VL, BW, DQ and CD on top of AVX2 (x86-64-v4).
+    Avx512,
+}
+
+impl Isa {
+    pub const ALL: [(&'static str, Isa); 3] = [("sse2", Isa::Sse2), ("avx2", Isa::Avx2), ("avx512", Isa::Avx512)];
+
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|(_, i)| *i == self).map(|(n, _)| *n).expect("every path is named")
+    }
+
+    /// Whether this CPU can run the path.
+    pub fn available(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let v3 = || {
+                is_x86_feature_detected!("avx2")
+                    && is_x86_feature_detected!("fma")
+                    && is_x86_feature_detected!("bmi1")
+                    && is_x86_feature_detected!("bmi2")
+                    && is_x86_feature_detected!("lzcnt")
+                    && is_x86_feature_detected!("popcnt")
+            };
+            match self {
+                Isa::Sse2 => true,
+                Isa::Avx2 => v3(),
+                Isa::Avx512 => {
+                    v3() && is_x86_feature_detected!("avx512f")
+                        && is_x86_feature_detected!("avx512vl")
+                        && is_x86_feature_detected!("avx512bw")
+                        && is_x86_feature_detected!("avx512dq")
+                        && is_x86_feature_detected!("avx512cd")
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self == Isa::Sse2
+        }
+    }
+
+    /// The widest path this CPU runs.
+    pub fn best() -> Isa {
+        [Isa::Avx512, Isa::Avx2].into_iter().find(|i| i.available()).unwrap_or(Isa::Sse2)
+    }
+
+    /// The path `name` names, if this CPU runs it.
+    pub fn named(name: &str, what: &str) -> Result<Isa> {
+        let Some(&(_, isa)) = Self::ALL.iter().find(|(n, _)| *n == name) else {
+            bail!("{what} = {name:?}: expected one of sse2, avx2, avx512");
+        };
+        if !isa.available() {
+            bail!("{what} = {name:?}: this CPU does not have it (its widest is {})", Isa::best().name());
+        }
+        Ok(isa)
+    }
+
+    /// `LOBE_ISA`'s path when it is set, else the widest.
+    pub fn from_env() -> Result<Isa> {
+        match std::env::var("LOBE_ISA") {
+            Ok(name) => Self::named(&name, "LOBE_ISA"),
+            Err(_) => Ok(Isa::best()),
+        }
+    }
+}
