@@ -137,9 +137,10 @@ pub fn write_exr(path: &Path, film: &crate::film::Film, layers: Layers, fingerpr
     write_atomically(path, |tmp| image.write().to_file(tmp).with_context(|| format!("cannot write {}", path.display())))
 }
 
-/// An EXR's first layer, every channel and attribute: what `read_image` and `read_part` read.
+/// An EXR's first layer, every channel and attribute, from its bytes: what `decode_image` and
+/// `read_part` read.
 fn read_exr(
-    path: &Path,
+    bytes: &[u8],
 ) -> std::result::Result<exr::image::Image<exr::image::Layer<exr::image::AnyChannels<exr::image::FlatSamples>>>, String>
 {
     use exr::prelude::*;
@@ -149,7 +150,7 @@ fn read_exr(
         .all_channels()
         .first_valid_layer()
         .all_attributes()
-        .from_file(path)
+        .from_buffered(std::io::Cursor::new(bytes))
         .map_err(|e| e.to_string())
 }
 
@@ -158,7 +159,8 @@ pub fn read_part(path: &Path) -> anyhow::Result<Part> {
     use crate::film::{AovSums, ExactSum, Film, PixelSums};
     use exr::prelude::*;
     let what = |e: String| anyhow::anyhow!("{}: {e}", path.display());
-    let image = read_exr(path).map_err(|e| what(format!("not a readable EXR ({e})")))?;
+    let bytes = std::fs::read(path).map_err(|e| what(format!("not a readable EXR ({e})")))?;
+    let image = read_exr(&bytes).map_err(|e| what(format!("not a readable EXR ({e})")))?;
     let layer = &image.layer_data;
     let not_a_part =
         "expected an EXR that `lobe render` or `lobe merge` wrote (with its exact sums and the lobe.part attribute)";
@@ -232,9 +234,9 @@ pub fn read_part(path: &Path) -> anyhow::Result<Part> {
     Ok(Part { film, fingerprint, layers })
 }
 
-/// A lat-long environment map from an EXR, scaled by `scale`.
-pub fn read_environment(path: &Path, scale: glam::Vec3) -> Result<crate::lights::Environment> {
-    let crate::image::Image { width: w, height: h, rgb: texels, .. } = read_image(path)?;
+/// A lat-long environment map from the bytes of the EXR at `path`, scaled by `scale`.
+pub fn read_environment(path: &Path, bytes: &[u8], scale: glam::Vec3) -> Result<crate::lights::Environment> {
+    let crate::image::Image { width: w, height: h, rgb: texels, .. } = decode_image(path, bytes)?;
     if let Some(i) = texels.iter().position(|t| !t.is_finite() || t.min_element() < 0.0) {
         anyhow::bail!(
             "{}: texel ({}, {}) = {}: expected finite radiance >= 0",
@@ -302,8 +304,14 @@ pub fn check_extension(flag: &str, path: &Path, ext: &str) -> Result<()> {
 /// Reads an EXR's first layer: channels R, G, B (required), `variance.{R,G,B}` and the `spp`
 /// attribute when present. The one EXR reader: images, references and environment maps.
 pub fn read_image(path: &Path) -> Result<Image> {
+    let bytes = std::fs::read(path).map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
+    decode_image(path, &bytes)
+}
+
+/// `read_image` of bytes already read from `path` (which names the errors).
+pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image> {
     use exr::prelude::*;
-    let image = read_exr(path).map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
+    let image = read_exr(bytes).map_err(|e| anyhow::anyhow!("{}: not a readable RGB EXR ({e})", path.display()))?;
     let layer = &image.layer_data;
     let (width, height) = (layer.size.width(), layer.size.height());
     let channel = |name: &str| -> Option<Vec<f32>> {

@@ -20,16 +20,19 @@ fn srgb_to_linear(c: f32) -> f32 {
 }
 
 impl Texture {
-    /// Reads `path`: an EXR is taken as linear, a PNG or JPEG (8 or 16 bits a channel) as
+    /// Decodes `bytes`, read from `path`: an EXR is taken as linear, a PNG or JPEG (8 or 16 bits a channel) as
     /// sRGB-encoded, as colour maps are; grey images give grey, alpha is not read. A texel
     /// outside [0, 1] (an EXR's) is refused: these are reflectances.
-    pub fn load(path: &Path) -> Result<Texture> {
+    pub fn load(path: &Path, bytes: &[u8]) -> Result<Texture> {
         let is_exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
         let (width, height, texels) = if is_exr {
-            let image = crate::output::read_image(path)?;
+            let image = crate::output::decode_image(path, bytes)?;
             (image.width, image.height, image.rgb)
         } else {
-            let image = ::image::open(path)
+            let image = ::image::ImageReader::new(std::io::Cursor::new(bytes))
+                .with_guessed_format()
+                .map_err(anyhow::Error::from)
+                .and_then(|r| r.decode().map_err(anyhow::Error::from))
                 .with_context(|| format!("{}: not a readable PNG, JPEG or EXR texture", path.display()))?;
             let (width, height) = (image.width() as usize, image.height() as usize);
             let rgb = image.to_rgb32f();

@@ -6,7 +6,18 @@ use super::Settings;
 use crate::sampler::SamplerKind;
 use anyhow::{Context, Result};
 use sha2::{Digest, Sha256};
-use std::path::PathBuf;
+
+/// The contents of every file a scene read (meshes, MTLs, maps), hashed as they are read, in
+/// that order: the bytes a loader already holds, so no file is read again to fingerprint it.
+#[derive(Default)]
+pub(super) struct Inputs(Sha256);
+
+impl Inputs {
+    pub(super) fn add(&mut self, bytes: &[u8]) {
+        self.0.update((bytes.len() as u64).to_le_bytes());
+        self.0.update(bytes);
+    }
+}
 
 /// SHA-256 (32 hex digits of it) over lobe's version, the scene file as resolved (after `-D`
 /// overrides, re-serialised, so comments and layout do not count), the settings as
@@ -17,7 +28,7 @@ use std::path::PathBuf;
 /// - `render.spp`, except under the multijitter sampler, whose strata are laid over the
 ///   render's count: under the others sample k's numbers do not depend on it, so a render
 ///   may be resumed or extended to more samples.
-pub(super) fn fingerprint(resolved: &toml::Table, settings: &Settings, inputs: &[PathBuf]) -> Result<String> {
+pub(super) fn fingerprint(resolved: &toml::Table, settings: &Settings, inputs: Inputs) -> Result<String> {
     let mut hash = Sha256::new();
     hash.update(concat!("lobe ", env!("CARGO_PKG_VERSION"), "\n"));
     let mut table = resolved.clone();
@@ -34,11 +45,6 @@ pub(super) fn fingerprint(resolved: &toml::Table, settings: &Settings, inputs: &
     hash.update(toml::to_string(&table).context("the resolved scene re-serialised")?);
     let spp = if settings.sampler == SamplerKind::Multijitter { settings.spp } else { 0 };
     hash.update(format!("\n{:?}\n", Settings { spp, ..*settings }));
-    for path in inputs {
-        let bytes =
-            std::fs::read(path).with_context(|| format!("cannot read {} again to fingerprint it", path.display()))?;
-        hash.update((bytes.len() as u64).to_le_bytes());
-        hash.update(&bytes);
-    }
+    hash.update(inputs.0.finalize());
     Ok(hash.finalize()[..16].iter().map(|b| format!("{b:02x}")).collect())
 }

@@ -141,7 +141,7 @@ struct Builder {
     emitters: Vec<(u32, Vec3)>,
     warnings: Vec<String>,
     /// Every file read, in order (meshes, MTLs, maps): their contents are fingerprinted.
-    inputs: Vec<std::path::PathBuf>,
+    inputs: fingerprint::Inputs,
 }
 
 impl Builder {
@@ -185,9 +185,10 @@ impl Builder {
         if !path.is_file() {
             bail!("{}: no such texture file", path.display());
         }
-        self.textures.push(crate::texture::Texture::load(path)?);
+        let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read this texture", path.display()))?;
+        self.textures.push(crate::texture::Texture::load(path, &bytes)?);
         self.texture_files.push(path.to_path_buf());
-        self.inputs.push(path.to_path_buf());
+        self.inputs.add(&bytes);
         Ok((self.textures.len() - 1) as u32)
     }
 
@@ -386,13 +387,17 @@ impl Scene {
                 Some(match &env.map {
                     None => Environment::Constant(scale),
                     Some(map) => {
-                        b.inputs.push(dir.join(map));
-                        crate::output::read_environment(&dir.join(map), scale).context("environment.map")?
+                        let path = dir.join(map);
+                        let bytes = std::fs::read(&path)
+                            .map_err(|e| anyhow!("{}: not a readable RGB EXR ({e})", path.display()))
+                            .context("environment.map")?;
+                        b.inputs.add(&bytes);
+                        crate::output::read_environment(&path, &bytes, scale).context("environment.map")?
                     }
                 })
             }
         };
-        let fingerprint = fingerprint::fingerprint(resolved, &settings, &b.inputs)?;
+        let fingerprint = fingerprint::fingerprint(resolved, &settings, std::mem::take(&mut b.inputs))?;
         Ok(b.finish(origin, camera, settings, environment, fingerprint))
     }
 

@@ -12,7 +12,6 @@ use crate::brdf::{AshikhminShirley, Lambert, Material};
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{DVec3, Quat, Vec2, Vec3};
 use std::cell::RefCell;
-use std::io::BufReader;
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 
@@ -30,9 +29,8 @@ impl Transform {
 
 /// tobj 4.0.5 panics on an MTL colour with fewer than three numbers (found by fuzzing);
 /// this check turns that into an error with the line, before tobj reads the file.
-fn check_mtl_colours(mtl: &Path) -> Result<()> {
-    let Ok(bytes) = std::fs::read(mtl) else { return Ok(()) };
-    for (n, l) in String::from_utf8_lossy(&bytes).lines().enumerate() {
+fn check_mtl_colours(mtl: &Path, bytes: &[u8]) -> Result<()> {
+    for (n, l) in String::from_utf8_lossy(bytes).lines().enumerate() {
         let mut words = l.split_whitespace();
         if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
             && words.count() < 3
@@ -46,9 +44,9 @@ fn check_mtl_colours(mtl: &Path) -> Result<()> {
 /// The line of an OBJ's MTL that tobj refused, and what its statement takes: tobj names no
 /// line. It reads an MTL a statement (a line) at a time, each on its own, so the first line
 /// it refuses alone is the one.
-fn locate_mtl_error(mtl_files: &[PathBuf]) -> Option<(&Path, usize, String)> {
-    for mtl in mtl_files {
-        let Ok(bytes) = std::fs::read(mtl) else { continue };
+fn locate_mtl_error(mtl_files: &[MtlFile]) -> Option<(&Path, usize, String)> {
+    for MtlFile { path: mtl, bytes } in mtl_files {
+        let Some(bytes) = bytes else { continue };
         for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
             if tobj::load_mtl_buf(&mut &line[..]).is_ok() {
                 continue;
@@ -100,13 +98,22 @@ fn available_memory() -> Option<u64> {
 const LOAD_OPTIONS: tobj::LoadOptions =
     tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
 
+/// An MTL file an OBJ's `mtllib` names, as tobj asked for it, and its contents where it could
+/// be read: each file is read once, and its bytes serve tobj, the checks and the fingerprint.
+struct MtlFile {
+    path: PathBuf,
+    bytes: Option<Vec<u8>>,
+}
+
 /// An OBJ as tobj read it.
 struct Loaded {
+    /// The OBJ's contents.
+    bytes: Vec<u8>,
     models: Vec<tobj::Model>,
     /// Its MTL's materials, or why they could not be read.
     materials: Result<Vec<tobj::Material>, tobj::LoadError>,
     /// The MTL files its `mtllib` lines name, as tobj asked for them.
-    mtl_files: Vec<PathBuf>,
+    mtl_files: Vec<MtlFile>,
 }
 
 fn read(path: &Path) -> Result<Loaded> {
@@ -123,38 +130,41 @@ fn read(path: &Path) -> Result<Loaded> {
     let (mtl_files, colour_error) = (RefCell::new(Vec::new()), RefCell::new(None));
     let load_mtl = |name: &Path| {
         let mtl = dir.join(name);
-        let loaded = match check_mtl_colours(&mtl) {
-            Ok(()) => tobj::load_mtl(&mtl),
-            Err(e) => {
-                colour_error.borrow_mut().get_or_insert(e);
-                Err(tobj::LoadError::MaterialParseError)
-            }
+        let bytes = std::fs::read(&mtl).ok();
+        let loaded = match &bytes {
+            // As `tobj::load_mtl` answers for a file it cannot open.
+            None => Err(tobj::LoadError::OpenFileFailed),
+            Some(bytes) => match check_mtl_colours(&mtl, bytes) {
+                Ok(()) => tobj::load_mtl_buf(&mut &bytes[..]),
+                Err(e) => {
+                    colour_error.borrow_mut().get_or_insert(e);
+                    Err(tobj::LoadError::MaterialParseError)
+                }
+            },
         };
-        mtl_files.borrow_mut().push(mtl);
+        mtl_files.borrow_mut().push(MtlFile { path: mtl, bytes });
         loaded
     };
-    let file = std::fs::File::open(path).map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
+    let bytes = std::fs::read(path).map_err(|e| anyhow!("{}: not a readable OBJ ({e})", path.display()))?;
     // A last guard for inputs that make tobj itself panic: an error, never a crash. (After a
     // panic the cells above are dropped unread.)
-    let loaded = std::panic::catch_unwind(AssertUnwindSafe(|| {
-        tobj::load_obj_buf(&mut BufReader::new(file), &LOAD_OPTIONS, load_mtl)
-    }))
-    .map_err(|_| {
-        anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display())
-    })?;
+    let loaded =
+        std::panic::catch_unwind(AssertUnwindSafe(|| tobj::load_obj_buf(&mut &bytes[..], &LOAD_OPTIONS, load_mtl)))
+            .map_err(|_| {
+                anyhow!("{}: the OBJ reader (tobj) failed on this file: expected a well-formed OBJ", path.display())
+            })?;
     if let Some(e) = colour_error.into_inner() {
         return Err(e);
     }
     let mtl_files = mtl_files.into_inner();
-    let (models, materials) =
-        loaded.map_err(|e| match std::fs::read(path).ok().and_then(|text| locate_error(&text)) {
-            Some((line, expected)) => anyhow!("{}:{line}: {expected} (tobj: {e})", path.display()),
-            None => anyhow!("{}: not a readable OBJ ({e})", path.display()),
-        })?;
+    let (models, materials) = loaded.map_err(|e| match locate_error(&bytes) {
+        Some((line, expected)) => anyhow!("{}:{line}: {expected} (tobj: {e})", path.display()),
+        None => anyhow!("{}: not a readable OBJ ({e})", path.display()),
+    })?;
     if models.iter().all(|m| m.mesh.indices.is_empty()) {
         bail!("{}: no faces: expected an OBJ with at least one triangle", path.display());
     }
-    Ok(Loaded { models, materials, mtl_files })
+    Ok(Loaded { bytes, models, materials, mtl_files })
 }
 
 /// The line of an OBJ that tobj refused, and what was expected there: tobj names no line. The
@@ -276,13 +286,13 @@ fn mtl_material(m: &tobj::Material, mtl: &str) -> Result<(Material, Option<Vec3>
 /// The textures of MTL material `m` (`map_Kd` → Rd, `map_Ks` → Rs), read relative to the MTL
 /// that names them. A texture that is missing or unreadable, or given with options (`-s`,
 /// `-o`, …, which lobe does not model), is an error naming the MTL file and line.
-fn mtl_maps(b: &mut Builder, m: &tobj::Material, mtl_files: &[PathBuf]) -> Result<super::Maps> {
+fn mtl_maps(b: &mut Builder, m: &tobj::Material, mtl_files: &[MtlFile]) -> Result<super::Maps> {
     let mut map = |key: &str, value: &Option<String>| -> Result<Option<u32>> {
         let Some(name) = value else { return Ok(None) };
         let (mtl, line) = mtl_files
             .iter()
-            .find_map(|f| mtl_line(f, &m.name, key).map(|line| (f.clone(), line)))
-            .unwrap_or_else(|| (mtl_files.first().cloned().unwrap_or_default(), 0));
+            .find_map(|f| mtl_line(f.bytes.as_deref()?, &m.name, key).map(|line| (f.path.clone(), line)))
+            .unwrap_or_else(|| (mtl_files.first().map(|f| f.path.clone()).unwrap_or_default(), 0));
         let at = format!("{}:{line}: {key} {name}", mtl.display());
         if name.trim_start().starts_with('-') {
             bail!("{at}: texture options (-s, -o, -bm, …) are not supported: expected a file name alone");
@@ -293,11 +303,10 @@ fn mtl_maps(b: &mut Builder, m: &tobj::Material, mtl_files: &[PathBuf]) -> Resul
     Ok(super::Maps { rd: map("map_Kd", &m.diffuse_texture)?, rs: map("map_Ks", &m.specular_texture)? })
 }
 
-/// The line (from 1) of `key` within material `name` of the MTL at `path`.
-fn mtl_line(path: &Path, name: &str, key: &str) -> Option<usize> {
-    let text = std::fs::read_to_string(path).ok()?;
+/// The line (from 1) of `key` within material `name` of the MTL `text`.
+fn mtl_line(text: &[u8], name: &str, key: &str) -> Option<usize> {
     let mut current = None;
-    for (i, line) in text.lines().enumerate() {
+    for (i, line) in String::from_utf8_lossy(text).lines().enumerate() {
         let mut words = line.split_whitespace();
         match words.next() {
             Some("newmtl") => current = Some(words.collect::<Vec<_>>().join(" ")),
@@ -325,8 +334,7 @@ const MTL_USED: [&str; 10] = ["newmtl", "Kd", "Ks", "Ns", "Nu", "Nv", "Ke", "ani
 
 /// One warning for a file's statements that lobe does not use (`d`, `Ni`, `illum`, `s`, …),
 /// each with the line it first appears on, or none when it uses all it has.
-fn ignored_statements(path: &Path, used: &[&str]) -> Option<String> {
-    let text = std::fs::read(path).ok()?;
+fn ignored_statements(path: &Path, text: &[u8], used: &[&str]) -> Option<String> {
     let mut ignored: Vec<(String, usize)> = Vec::new();
     for (i, line) in text.split(|&b| b == b'\n').enumerate() {
         let line = String::from_utf8_lossy(line);
@@ -352,13 +360,15 @@ pub fn load(
     rule: Option<TangentRule>,
     rotation: Vec2,
 ) -> Result<()> {
-    let Loaded { models, materials, mtl_files } = read(path)?;
-    b.inputs.push(path.to_path_buf());
-    b.inputs.extend(mtl_files.iter().filter(|m| m.is_file()).cloned());
-    b.warnings.extend(ignored_statements(path, &OBJ_USED));
+    let Loaded { bytes, models, materials, mtl_files } = read(path)?;
+    b.inputs.add(&bytes);
+    b.warnings.extend(ignored_statements(path, &bytes, &OBJ_USED));
+    drop(bytes);
+    let read_mtls = || mtl_files.iter().filter_map(|m| Some((&m.path, m.bytes.as_deref()?)));
+    read_mtls().for_each(|(_, bytes)| b.inputs.add(bytes));
     // A scene-file material makes the whole MTL moot; otherwise its unused keys are named.
     if material.is_none() {
-        b.warnings.extend(mtl_files.iter().filter_map(|m| ignored_statements(m, &MTL_USED)));
+        b.warnings.extend(read_mtls().filter_map(|(mtl, bytes)| ignored_statements(mtl, bytes, &MTL_USED)));
     }
     let mtl_materials = match materials {
         Ok(m) => m,
@@ -373,7 +383,8 @@ pub fn load(
             Vec::new()
         }
     };
-    let mtl_name = mtl_files.first().map_or_else(|| path.with_extension("mtl"), PathBuf::clone).display().to_string();
+    let mtl_name =
+        mtl_files.first().map_or_else(|| path.with_extension("mtl"), |f| f.path.clone()).display().to_string();
     let mut converted = Vec::with_capacity(mtl_materials.len());
     for m in &mtl_materials {
         let (mat, emission, rot) = mtl_material(m, &mtl_name)?;
