@@ -317,6 +317,18 @@ fn add_bands<T: Copy + Send + std::ops::AddAssign>(
     });
 }
 
+/// A range of sample indices as written `A..B` (samples A to B−1), with A < B: what
+/// `--samples` takes and a part's `lobe.part` attribute holds.
+pub fn parse_samples(s: &str) -> Result<std::ops::Range<u32>, String> {
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("{s:?}: expected A..B, e.g. 0..16"))?;
+    let number = |x: &str| x.trim().parse::<u32>().map_err(|_| format!("{s:?}: {x:?} is not a sample index"));
+    let (a, b) = (number(a)?, number(b)?);
+    if a >= b {
+        return Err(format!("{s:?}: expected A < B (samples A to B-1)"));
+    }
+    Ok(a..b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -71,19 +71,38 @@ pub struct Part {
     pub layers: Layers,
 }
 
+/// A sum's place in a pixel's record.
+type Field<T> = fn(&mut T) -> &mut crate::film::ExactSum;
+
+/// The radiance sums' channels (after `SUM_PREFIX`) and where each sum lives: the one list
+/// the writer and `read_part` both go by.
+const RADIANCE_SUMS: [(&str, Field<crate::film::PixelSums>); 6] = [
+    (".R", |p| &mut p.radiance[0]),
+    ("2.R", |p| &mut p.radiance2[0]),
+    (".G", |p| &mut p.radiance[1]),
+    ("2.G", |p| &mut p.radiance2[1]),
+    (".B", |p| &mut p.radiance[2]),
+    ("2.B", |p| &mut p.radiance2[2]),
+];
+/// The same for the AOVs' sums, written when the film has them.
+const AOV_SUMS: [(&str, Field<crate::film::AovSums>); 7] = [
+    (".albedo.R", |p| &mut p.albedo[0]),
+    (".normal.X", |p| &mut p.normal[0]),
+    (".albedo.G", |p| &mut p.albedo[1]),
+    (".normal.Y", |p| &mut p.normal[1]),
+    (".albedo.B", |p| &mut p.albedo[2]),
+    (".normal.Z", |p| &mut p.normal[2]),
+    (".depth.Z", |p| &mut p.depth),
+];
+
 /// The sums of `film` by channel name, in a fixed order.
 fn sum_channels(film: &crate::film::Film) -> Vec<(String, Vec<crate::film::ExactSum>)> {
-    let mut out = Vec::new();
-    for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
-        out.push((format!("{SUM_PREFIX}.{name}"), film.sums().iter().map(|p| p.radiance[c]).collect()));
-        out.push((format!("{SUM_PREFIX}2.{name}"), film.sums().iter().map(|p| p.radiance2[c]).collect()));
+    fn of<T: Copy>(pixels: &[T], (name, field): &(&str, Field<T>)) -> (String, Vec<crate::film::ExactSum>) {
+        (format!("{SUM_PREFIX}{name}"), pixels.iter().map(|p| *field(&mut { *p })).collect())
     }
+    let mut out: Vec<_> = RADIANCE_SUMS.iter().map(|f| of(film.sums(), f)).collect();
     if film.has_aovs() {
-        for (c, (albedo, normal)) in ["R", "G", "B"].into_iter().zip(["X", "Y", "Z"]).enumerate() {
-            out.push((format!("{SUM_PREFIX}.albedo.{albedo}"), film.aov_sums().iter().map(|p| p.albedo[c]).collect()));
-            out.push((format!("{SUM_PREFIX}.normal.{normal}"), film.aov_sums().iter().map(|p| p.normal[c]).collect()));
-        }
-        out.push((format!("{SUM_PREFIX}.depth.Z"), film.aov_sums().iter().map(|p| p.depth).collect()));
+        out.extend(AOV_SUMS.iter().map(|f| of(film.aov_sums(), f)));
     }
     out
 }
@@ -171,9 +190,7 @@ pub fn read_part(path: &Path) -> anyhow::Result<Part> {
     };
     let parsed = part.strip_prefix("samples ").and_then(|rest| {
         let (range, fingerprint) = rest.split_once(" fingerprint ")?;
-        let (a, b) = range.split_once("..")?;
-        let (a, b) = (a.parse::<u32>().ok()?, b.parse::<u32>().ok()?);
-        (a < b).then(|| ((a, b), fingerprint.to_string()))
+        Some((crate::film::parse_samples(range).ok()?, fingerprint.to_string()))
     });
     let (range, fingerprint) =
         parsed.ok_or_else(|| what(format!("{PART} = {part:?}: expected \"samples A..B fingerprint F\" with A < B")))?;
@@ -198,32 +215,23 @@ pub fn read_part(path: &Path) -> anyhow::Result<Part> {
         }
         Ok(value.into_iter().map(|v| ExactSum(v as i128)).collect())
     };
-    let [r, g, b, r2, g2, b2] = ["", "", "", "2", "2", "2"]
-        .into_iter()
-        .zip(["R", "G", "B", "R", "G", "B"])
-        .map(|(sq, c)| find(&format!("{SUM_PREFIX}{sq}.{c}")))
-        .collect::<anyhow::Result<Vec<_>>>()?
-        .try_into()
-        .expect("six channels");
-    let sums = (0..n).map(|i| PixelSums { radiance: [r[i], g[i], b[i]], radiance2: [r2[i], g2[i], b2[i]] }).collect();
+    let mut sums = vec![PixelSums::default(); n];
+    for (name, field) in RADIANCE_SUMS {
+        for (p, v) in sums.iter_mut().zip(find(&format!("{SUM_PREFIX}{name}"))?) {
+            *field(p) = v;
+        }
+    }
     let has_aovs =
         layer.channel_data.list.iter().any(|c| c.name.to_string().starts_with(&format!("{SUM_PREFIX}.depth")));
-    let aovs = if has_aovs {
-        let mut f = Vec::new();
-        for name in ["albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "depth.Z"] {
-            f.push(find(&format!("{SUM_PREFIX}.{name}"))?);
+    let mut aovs = vec![AovSums::default(); if has_aovs { n } else { 0 }];
+    if has_aovs {
+        for (name, field) in AOV_SUMS {
+            for (p, v) in aovs.iter_mut().zip(find(&format!("{SUM_PREFIX}{name}"))?) {
+                *field(p) = v;
+            }
         }
-        (0..n)
-            .map(|i| AovSums {
-                albedo: [f[0][i], f[1][i], f[2][i]],
-                normal: [f[3][i], f[4][i], f[5][i]],
-                depth: f[6][i],
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let film = Film::from_sums(width as u32, height as u32, range.0, range.1 - range.0, sums, aovs, 0, 0);
+    }
+    let film = Film::from_sums(width as u32, height as u32, range.start, range.len() as u32, sums, aovs, 0, 0);
     let has = |name: &str| layer.channel_data.list.iter().any(|c| c.name.to_string() == name);
     let layers = self::Layers {
         variance: has("variance.R"),

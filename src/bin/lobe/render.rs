@@ -55,7 +55,7 @@ pub struct RenderArgs {
     time_limit: Option<f64>,
     /// Render only sample indices A to B-1 of every pixel (A..B, within 0..spp): the numbers a
     /// full render draws for them. `lobe merge` puts such parts together, bit for bit.
-    #[arg(long, value_name = "A..B", value_parser = parse_range)]
+    #[arg(long, value_name = "A..B", value_parser = lobe::film::parse_samples)]
     samples: Option<std::ops::Range<u32>>,
     /// Continue the partial render in this EXR (from Ctrl-C, SIGTERM or --time-limit) to the
     /// scene's spp (or --spp, or the end of --samples): the result is bit-identical to a render
@@ -73,17 +73,6 @@ pub struct RenderArgs {
     /// Write the run's statistics as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
-}
-
-/// `A..B` with A < B.
-fn parse_range(s: &str) -> Result<std::ops::Range<u32>, String> {
-    let (a, b) = s.split_once("..").ok_or_else(|| format!("{s:?}: expected A..B, e.g. 0..16"))?;
-    let number = |x: &str| x.trim().parse::<u32>().map_err(|_| format!("{s:?}: {x:?} is not a sample index"));
-    let (a, b) = (number(a)?, number(b)?);
-    if a >= b {
-        return Err(format!("{s:?}: expected A < B (samples A to B-1)"));
-    }
-    Ok(a..b)
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
