@@ -46,18 +46,40 @@ impl Triangle4 {
 
     /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
     /// first of equals, so a repeated triangle never shadows its original.
-    // Out of line, as LLVM left it while it lived in another module: inlined into both
-    // traversals, a bunny render took 351.3M instructions against 344.2M, the Cornell box
-    // 572.1M against 538.2M (callgrind, 128², 4 spp, 1 thread).
-    #[inline(never)]
+    // Inlined into the traversals, so that each instruction-set copy of the render loop
+    // (`isa`) has its own: out of line it was compiled for SSE2 alone. (It had been out of line
+    // because, before the per-permutation copies below, inlining cost instructions.)
+    #[inline(always)]
     pub fn intersect(&self, positions: &[Vec3], ray: &TestRay, shear: &Shear, tmax: f32) -> Option<LaneHit> {
-        let [kx, ky, kz] = shear.axes.map(usize::from);
+        // One copy per axis permutation, as `intersect_triangle` has, so that the gathered
+        // coordinates stay in registers: indexed by run-time axes they went through the stack,
+        // and the test took 329 instructions a call on the closed Cornell box.
+        match shear.axes {
+            [1, 2, 0] => self.woop::<1, 2, 0>(positions, ray, shear, tmax),
+            [2, 1, 0] => self.woop::<2, 1, 0>(positions, ray, shear, tmax),
+            [2, 0, 1] => self.woop::<2, 0, 1>(positions, ray, shear, tmax),
+            [0, 2, 1] => self.woop::<0, 2, 1>(positions, ray, shear, tmax),
+            [0, 1, 2] => self.woop::<0, 1, 2>(positions, ray, shear, tmax),
+            _ => self.woop::<1, 0, 2>(positions, ray, shear, tmax),
+        }
+    }
+
+    /// `intersect` for the axes (KX, KY, KZ): the same watertight test, step for step, as
+    /// `geometry::woop`, in four lanes.
+    #[inline(always)]
+    fn woop<const KX: usize, const KY: usize, const KZ: usize>(
+        &self,
+        positions: &[Vec3],
+        ray: &TestRay,
+        shear: &Shear,
+        tmax: f32,
+    ) -> Option<LaneHit> {
         let (o, s) = (ray.o.to_array(), shear.s);
         let rel = |p: &[Vec4; 3]| {
-            let qz = p[kz] - Vec4::splat(o[kz]);
+            let qz = p[KZ] - Vec4::splat(o[KZ]);
             (
-                p[kx] - Vec4::splat(o[kx]) - Vec4::splat(s.x) * qz,
-                p[ky] - Vec4::splat(o[ky]) - Vec4::splat(s.y) * qz,
+                p[KX] - Vec4::splat(o[KX]) - Vec4::splat(s.x) * qz,
+                p[KY] - Vec4::splat(o[KY]) - Vec4::splat(s.y) * qz,
                 Vec4::splat(s.z) * qz,
             )
         };
