@@ -46,12 +46,24 @@ class AshikhminShirley(mi.BSDF):
     # --- the frame -------------------------------------------------------------------------
 
     def tangent(self, si):
-        """u in the shading frame's coordinates (its z is 0): v = n × u = (-u.y, u.x, 0)."""
+        """u in the shading frame's coordinates (its z is 0): v = n × u = (-u.y, u.x, 0).
+
+        Where the rule gives no tangent (the axis along n, as on a box's top under "around
+        y"), lobe's own choice: the frame of Duff et al. 2017 ("Building an Orthonormal Basis,
+        Revisited") about the shading normal turned toward the viewer, in world space. The
+        shading frame's own first axis had stood in for it; on a triangle mesh without texture
+        coordinates that follows the triangle's edges, so the two renderers' glossy closed
+        Cornell boxes differed by 0.4 % in image mean (docs/performance.md)."""
         a = si.to_local(self.axis)
         t = mi.Vector2f(a.y, -a.x) if self.around else mi.Vector2f(a.x, a.y)
         length = dr.norm(t)
         ok = length > 1e-12
-        return dr.select(ok, t / dr.select(ok, length, 1.0), mi.Vector2f(1.0, 0.0))
+        n = si.to_world(mi.Vector3f(0.0, 0.0, dr.select(si.wi.z < 0, -1.0, 1.0)))
+        sign = dr.copysign(1.0, n.z)
+        k = -1.0 / (sign + n.z)
+        u = si.to_local(mi.Vector3f(1.0 + sign * n.x * n.x * k, sign * n.x * n.y * k, -sign * n.x))
+        duff = dr.normalize(mi.Vector2f(u.x, u.y))
+        return dr.select(ok, t / dr.select(ok, length, 1.0), duff)
 
     @staticmethod
     def front(si, wo):

@@ -6,7 +6,8 @@ Ashikhmin–Shirley materials, metals and dielectrics, anisotropic on meshes and
 
 The cases are the default scene and the paper's figures as their scene files have them
 (spheres, open cylinders, an explicit tangent rule, an environment alone), two bench scenes
-as they are (Lambert), and bench scenes with their object's material replaced. Each case renders
+as they are (Lambert), and bench scenes with their object's material replaced (the closed
+Cornell box of OBJ triangles among them). Each case renders
 with lobe (its independent sampler, with the variance layer) and twice with
 Mitsuba's llvm variant (seeds 1 and 2; with --seed S, lobe's seed is S and Mitsuba's
 3S + 1 and 3S + 2). The difference of each 16×16 block's mean (per
@@ -67,6 +68,9 @@ CASES = [
     ("spheres-metal", "bench/spheres.toml", METAL, [], True),
     ("cornell-metal", "bench/cornell.toml", METAL, [], True),
     ("cornell-dielectric", "bench/cornell.toml", material(0.05, "[0.7, 0.25, 0.1]", 400.0, 400.0), [], True),
+    # Triangles from OBJ files, the default "around y" tangent rule, and box tops where it gives
+    # no tangent: there the two must fall back to the same frame (ashikhmin_shirley.py).
+    ("cornell-closed-metal", "bench/cornell-closed.toml", METAL, [], True),
     ("bunny-metal-swapped", "bench/bunny.toml", METAL, ["materials.object.nu=10.0", "materials.object.nv=100.0"], False),
     ("bunny-metal-nu80", "bench/bunny.toml", METAL, ["materials.object.nu=80.0"], False),
     ("bunny-dielectric-rs06", "bench/bunny.toml", DIELECTRIC, ["materials.object.rs=0.06"], False),
