@@ -47,7 +47,9 @@ def chart(runs, path):
     lo, hi = 0.0, max(1.6, max(r for pts in lines.values() for _, r in pts) * 1.05)
     x = lambda k: left + (width - left - right) * k / max(1, len(runs) - 1)
     y = lambda r: top + (height - top - bottom) * (hi - r) / (hi - lo)
-    colours = ["#d62728", "#ff9896", "#1f77b4", "#aec7e8", "#2ca02c", "#98df8a", "#9467bd", "#c5b0d5"]
+    # One pair (glossy dark, Lambert light) per bench scene: six scenes, twelve lines.
+    colours = ["#d62728", "#ff9896", "#1f77b4", "#aec7e8", "#2ca02c", "#98df8a", "#9467bd", "#c5b0d5",
+               "#ff7f0e", "#ffbb78", "#8c564b", "#c49c94"]
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif" font-size="12">',
            f'<rect width="{width}" height="{height}" fill="white"/>',
            f'<text x="{left}" y="18" font-size="14">lobe / Mitsuba 3 llvm_ad_rgb, samples per second at equal spp (above 1: lobe faster)</text>']
