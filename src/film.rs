@@ -333,6 +333,19 @@ pub fn parse_samples(s: &str) -> Result<std::ops::Range<u32>, String> {
 mod tests {
     use super::*;
 
+    /// `--samples` and a part's `lobe.part` attribute read ranges by this one parser.
+    #[test]
+    fn sample_ranges_parse_and_bad_ones_say_why() {
+        assert_eq!(parse_samples("0..16"), Ok(0..16));
+        assert_eq!(parse_samples(" 8 .. 9"), Ok(8..9));
+        let error = |s: &str| parse_samples(s).unwrap_err();
+        assert!(error("16..8").contains("expected A < B"), "{}", error("16..8"));
+        assert!(error("4..4").contains("expected A < B"), "{}", error("4..4"));
+        assert!(error("16").contains("expected A..B"), "{}", error("16"));
+        assert!(error("a..4").contains("\"a\" is not a sample index"), "{}", error("a..4"));
+        assert!(error("0..-1").contains("is not a sample index"), "{}", error("0..-1"));
+    }
+
     /// The film's per-sample variance, from its running sums over passes, against the direct
     /// two-pass computation Σ(x − x̄)² / (n − 1) over the same samples; and its mean.
     #[test]
