@@ -171,20 +171,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
         aovs,
         samples: Some(todo.clone()),
     };
-    // This run's samples (their statistics), and the film with the partial's before them.
-    let (rendered, film) = match partial {
+    // This run's samples (their statistics) and, when resuming, the partial's film with them
+    // appended.
+    let (rendered, resumed) = match partial {
         // Nothing left: the partial is the whole render.
-        Some((_, part)) if todo.is_empty() => (None, part.film),
+        Some((_, part)) if todo.is_empty() => (None, Some(part.film)),
         Some((_, mut part)) => {
             let rendered = render::render(&scene, options, &|n| bar.inc(n))?;
             part.film.append(&rendered.film);
-            (Some(rendered), part.film)
+            (Some(rendered), Some(part.film))
         }
-        None => {
-            let rendered = render::render(&scene, options, &|n| bar.inc(n))?;
-            let film = rendered.film.clone();
-            (Some(rendered), film)
-        }
+        None => (Some(render::render(&scene, options, &|n| bar.inc(n))?), None),
+    };
+    // The film written: borrowed, not copied (its exact sums are 96 bytes a pixel).
+    let film = match (&resumed, &rendered) {
+        (Some(film), _) => film,
+        (None, Some(rendered)) => &rendered.film,
+        (None, None) => unreachable!("without a partial there is always a render"),
     };
     bar.finish_and_clear();
     let layers = output::Layers {
@@ -195,11 +198,11 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let stopped = rendered.as_ref().and_then(|r| r.stopped);
     let sums = args.sums || args.samples.is_some() || stopped.is_some();
-    output::write_exr(&output, &film, layers, sums.then_some(scene.fingerprint.as_str()))?;
+    output::write_exr(&output, film, layers, sums.then_some(scene.fingerprint.as_str()))?;
     if let Some(png) = &args.png {
         output::write_png(png, &film.image(), args.exposure)?;
     }
-    let Some(rendered) = rendered else {
+    let Some(rendered) = &rendered else {
         eprintln!(
             "{} already holds samples {}..{}: nothing to render; wrote {}",
             args.resume.as_ref().expect("only a resumed render has nothing to do").display(),
@@ -209,7 +212,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         );
         return Ok(());
     };
-    let stats = render::RenderStats::new(&scene, &rendered);
+    let stats = render::RenderStats::new(&scene, rendered);
     if let Some(path) = &args.stats {
         output::write_atomically(path, |tmp| {
             std::fs::write(tmp, serde_json::to_string_pretty(&stats)? + "\n")
