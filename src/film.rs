@@ -193,21 +193,19 @@ impl Film {
         self.spp += pass_spp;
     }
 
-    /// A film from its sums, as an EXR of lobe's holds them (`output::read_film`).
-    #[allow(clippy::too_many_arguments)]
+    /// A film of the `samples` whose sums these are, as a part's EXR holds them
+    /// (`output::read_part`). Its ray and non-finite counts, which a file does not keep, are 0.
     pub fn from_sums(
         width: u32,
         height: u32,
-        first: u32,
-        spp: u32,
+        samples: std::ops::Range<u32>,
         sums: Vec<PixelSums>,
         aovs: Vec<AovSums>,
-        rays: u64,
-        nonfinite: u64,
     ) -> Self {
         assert_eq!(sums.len(), width as usize * height as usize, "one sum a pixel");
         assert!(aovs.is_empty() || aovs.len() == sums.len(), "one AOV sum a pixel, or none");
-        Self { width, height, first, spp, sums, aovs, rays, nonfinite }
+        let (first, spp) = (samples.start, samples.len() as u32);
+        Self { width, height, first, spp, sums, aovs, rays: 0, nonfinite: 0 }
     }
 
     /// The samples this film holds, `first..first + spp`.

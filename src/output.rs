@@ -57,9 +57,10 @@ pub struct Layers {
 /// `spp` is in the layer's: exr keeps each in a HashMap and writes it in its random order, so
 /// with two in one map the same image made different files.
 const PART: &str = "lobe.part";
-/// The channels of the film's exact sums: one per sum (`sum.R`, `sum2.R` for radiance and its
-/// square; `sum.albedo.R`, `sum.normal.X`, `sum.depth.Z` with AOVs), each an i128 in four
-/// UINT channels `.w0` (low) to `.w3`, as EXR has no wider integer.
+/// The channels of the film's exact sums: one per sum (`lobe.sum.R`, `lobe.sum2.R` for radiance
+/// and its square; `lobe.sum.albedo.R`, `lobe.sum.normal.X`, `lobe.sum.depth.Z` with AOVs:
+/// `RADIANCE_SUMS`, `AOV_SUMS`), each an i128 in four UINT channels `.w0` (low) to `.w3`, as
+/// EXR has no wider integer.
 const SUM_PREFIX: &str = "lobe.sum";
 
 /// What makes an EXR a part that `lobe merge` and `--resume` can take: the film's exact sums
@@ -215,24 +216,28 @@ pub fn read_part(path: &Path) -> anyhow::Result<Part> {
         }
         Ok(value.into_iter().map(|v| ExactSum(v as i128)).collect())
     };
-    let mut sums = vec![PixelSums::default(); n];
-    for (name, field) in RADIANCE_SUMS {
-        for (p, v) in sums.iter_mut().zip(find(&format!("{SUM_PREFIX}{name}"))?) {
-            *field(p) = v;
-        }
-    }
-    let has_aovs =
-        layer.channel_data.list.iter().any(|c| c.name.to_string().starts_with(&format!("{SUM_PREFIX}.depth")));
-    let mut aovs = vec![AovSums::default(); if has_aovs { n } else { 0 }];
-    if has_aovs {
-        for (name, field) in AOV_SUMS {
-            for (p, v) in aovs.iter_mut().zip(find(&format!("{SUM_PREFIX}{name}"))?) {
+    // Each listed sum into its field of every pixel's record.
+    fn fill<T>(
+        pixels: &mut [T],
+        list: &[(&str, Field<T>)],
+        find: &dyn Fn(&str) -> anyhow::Result<Vec<ExactSum>>,
+    ) -> anyhow::Result<()> {
+        for (name, field) in list {
+            for (p, v) in pixels.iter_mut().zip(find(&format!("{SUM_PREFIX}{name}"))?) {
                 *field(p) = v;
             }
         }
+        Ok(())
     }
-    let film = Film::from_sums(width as u32, height as u32, range.start, range.len() as u32, sums, aovs, 0, 0);
     let has = |name: &str| layer.channel_data.list.iter().any(|c| c.name.to_string() == name);
+    let mut sums = vec![PixelSums::default(); n];
+    fill(&mut sums, &RADIANCE_SUMS, &find)?;
+    let has_aovs = has(&format!("{SUM_PREFIX}{}.w0", AOV_SUMS[0].0));
+    let mut aovs = vec![AovSums::default(); if has_aovs { n } else { 0 }];
+    if has_aovs {
+        fill(&mut aovs, &AOV_SUMS, &find)?;
+    }
+    let film = Film::from_sums(width as u32, height as u32, range, sums, aovs);
     let layers = self::Layers {
         variance: has("variance.R"),
         albedo: has("albedo.R"),
