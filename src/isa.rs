@@ -65,7 +65,8 @@ impl Isa {
     /// The path `name` names, if this CPU runs it.
     pub fn named(name: &str, what: &str) -> Result<Isa> {
         let Some(&(_, isa)) = Self::ALL.iter().find(|(n, _)| *n == name) else {
-            bail!("{what} = {name:?}: expected one of sse2, avx2, avx512");
+            let names: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
+            bail!("{what} = {name:?}: expected one of {}", names.join(", "));
         };
         if !isa.available() {
             bail!("{what} = {name:?}: this CPU does not have it (its widest is {})", Isa::best().name());

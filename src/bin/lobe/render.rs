@@ -47,7 +47,7 @@ pub struct RenderArgs {
     threads: Option<usize>,
     /// The instruction set of the render loop; default: the LOBE_ISA variable's, or else the
     /// widest this CPU has. The image is identical for each (the summary line names it).
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["sse2", "avx2", "avx512"]))]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(lobe::isa::Isa::ALL.map(|(name, _)| name)))]
     isa: Option<String>,
     /// Stop after this many seconds, at a sample boundary, and write what is done (which
     /// --resume continues).
