@@ -65,6 +65,28 @@ impl AshikhminShirley {
         let nv = check_exponent("nv", nv)?;
         // In f64, where the product of two exponents up to `MAX_EXPONENT` does not overflow.
         let spec_norm = (((nu as f64 + 1.0) * (nv as f64 + 1.0)).sqrt() / (8.0 * std::f64::consts::PI)) as f32;
+        let exponents_only = Self {
+            rs: Vec3::ZERO,
+            rd: Vec3::ZERO,
+            nu,
+            nv,
+            spec_norm,
+            sqrt_nu1: (nu + 1.0).sqrt(),
+            sqrt_nv1: (nv + 1.0).sqrt(),
+            diffuse: Vec3::ZERO,
+            fresnel: 1.0,
+            sampling: Sampling::Mis,
+            broad_cosine_share: 0.0,
+            diffuse_weight: 1.0,
+        };
+        Ok(exponents_only.with_reflectances(rs, rd))
+    }
+
+    /// This material with other reflectances (`new`'s, or a texture's at a hit): what depends
+    /// on them is worked out again, the exponents' terms, the strategy and the scene's light
+    /// sampling are kept. Both must be in [0, 1] (`new` checks them; textures are checked as
+    /// they load).
+    pub fn with_reflectances(&self, rs: Vec3, rd: Vec3) -> Self {
         let diffuse = 28.0 / (23.0 * PI) * rd * (Vec3::ONE - rs);
         // A weak metal's F is mostly Schlick's grazing rise, (1 - Rs)(1 - c)^5, which averages
         // to 1/21 over the cosine-weighted hemisphere: `flat` is the share of its mean that is
@@ -73,28 +95,8 @@ impl AshikhminShirley {
         let sum_rs = rs.element_sum();
         let flat = sum_rs / (sum_rs + (3.0 - sum_rs) / 21.0);
         let metal_factor = if diffuse == Vec3::ZERO { flat.powi(4) } else { 1.0 };
-        let broadness = (nu as f64 * nv as f64).sqrt() as f32 / BROAD_LOBE_EXPONENT;
-        Ok(Self {
-            rs,
-            rd,
-            nu,
-            nv,
-            spec_norm,
-            sqrt_nu1: (nu + 1.0).sqrt(),
-            sqrt_nv1: (nv + 1.0).sqrt(),
-            diffuse,
-            fresnel: 1.0,
-            sampling: Sampling::Mis,
-            broad_cosine_share: metal_factor / (1.0 + broadness * broadness),
-            diffuse_weight: 1.0,
-        })
-    }
-
-    /// This material with other reflectances (a texture's, at a hit), its strategy and the
-    /// scene's light sampling kept. Both must be in [0, 1] (textures are checked as they load).
-    pub fn with_reflectances(&self, rs: Vec3, rd: Vec3) -> Self {
-        let m = Self::new(rs, rd, self.nu, self.nv).expect("reflectances in [0, 1], exponents as before");
-        Self { sampling: self.sampling, diffuse_weight: self.diffuse_weight, fresnel: self.fresnel, ..m }
+        let broadness = (self.nu as f64 * self.nv as f64).sqrt() as f32 / BROAD_LOBE_EXPONENT;
+        Self { rs, rd, diffuse, broad_cosine_share: metal_factor / (1.0 + broadness * broadness), ..*self }
     }
 
     /// This material with Schlick's term replaced by the constant Rs: a deliberately wrong

@@ -425,7 +425,7 @@ fn camera(c: &CameraDesc) -> Result<(Camera, DVec3)> {
 
 /// A scene file's material and its textures (read from `dir`). A textured reflectance takes
 /// 0.5 as the material's own value, which no hit uses: every shape with the material is a
-/// mesh with texture coordinates (`Builder::untextured`).
+/// mesh with texture coordinates (`Builder::add_analytic_shape` refuses the rest).
 fn material(b: &mut Builder, desc: &MaterialDesc, dir: &Path) -> Result<(Material, Maps)> {
     let mut reflectance = |r: &Reflectance, key: &str| -> Result<(Vec3, Option<u32>)> {
         match r {
