@@ -167,18 +167,18 @@ fn read(path: &Path) -> Result<Loaded> {
     Ok(Loaded { bytes, models, materials, mtl_files })
 }
 
+/// A line's first word (its statement's key), split at ASCII whitespace.
+fn first_word(line: &[u8]) -> Option<&[u8]> {
+    line.split(u8::is_ascii_whitespace).find(|w| !w.is_empty())
+}
+
 /// The line of an OBJ that tobj refused, and what was expected there: tobj names no line. The
 /// first line that breaks what tobj reads — UTF-8 text, a statement's numbers, a face's
 /// vertex references and whether what they refer to exists (counting from 1, or back from −1
 /// at that line) — or none, and the error names no line.
 fn locate_error(text: &[u8]) -> Option<(usize, String)> {
     let lines: Vec<&[u8]> = text.split(|&b| b == b'\n').collect();
-    let key_count = |key: &str| {
-        lines
-            .iter()
-            .filter(|l| l.split(u8::is_ascii_whitespace).find(|w| !w.is_empty()) == Some(key.as_bytes()))
-            .count()
-    };
+    let key_count = |key: &str| lines.iter().filter(|l| first_word(l) == Some(key.as_bytes())).count();
     let totals = [key_count("v"), key_count("vt"), key_count("vn")];
     let mut seen = [0usize; 3];
     for (n, bytes) in lines.iter().enumerate() {
@@ -334,15 +334,19 @@ const MTL_USED: [&str; 10] = ["newmtl", "Kd", "Ks", "Ns", "Nu", "Nv", "Ke", "ani
 
 /// One warning for a file's statements that lobe does not use (`d`, `Ni`, `illum`, `s`, …),
 /// each with the line it first appears on, or none when it uses all it has.
+// On the bytes, as `locate_error` reads them: the 76 MB bench mesh took 0.21 s to scan through
+// a string per line.
 fn ignored_statements(path: &Path, text: &[u8], used: &[&str]) -> Option<String> {
     let mut ignored: Vec<(String, usize)> = Vec::new();
     for (i, line) in text.split(|&b| b == b'\n').enumerate() {
-        let line = String::from_utf8_lossy(line);
-        let Some(key) = line.split_whitespace().next() else { continue };
-        if key.starts_with('#') || used.contains(&key) || ignored.iter().any(|(k, _)| k == key) {
+        let Some(key) = first_word(line) else { continue };
+        if key.starts_with(b"#")
+            || used.iter().any(|u| u.as_bytes() == key)
+            || ignored.iter().any(|(k, _)| k.as_bytes() == key)
+        {
             continue;
         }
-        ignored.push((key.to_string(), i + 1));
+        ignored.push((String::from_utf8_lossy(key).into_owned(), i + 1));
     }
     if ignored.is_empty() {
         return None;
