@@ -68,10 +68,15 @@ impl Isa {
             let names: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
             bail!("{what} = {name:?}: expected one of {}", names.join(", "));
         };
-        if !isa.available() {
-            bail!("{what} = {name:?}: this CPU does not have it (its widest is {})", Isa::best().name());
+        isa.on_this_cpu(&format!("{what} = {name:?}"))
+    }
+
+    /// This path, if this CPU runs it; `what` names it in the error.
+    pub fn on_this_cpu(self, what: &str) -> Result<Isa> {
+        if !self.available() {
+            bail!("{what}: this CPU does not have it (its widest is {})", Isa::best().name());
         }
-        Ok(isa)
+        Ok(self)
     }
 
     /// `LOBE_ISA`'s path when it is set, else the widest.

@@ -198,10 +198,7 @@ fn render_tile_for(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>
 pub fn render(scene: &Scene, options: Options, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<Rendered> {
     let s = &scene.settings;
     let isa = match options.isa {
-        Some(isa) if isa.available() => isa,
-        Some(isa) => {
-            anyhow::bail!("the {} path: this CPU does not have it (its widest is {})", isa.name(), Isa::best().name())
-        }
+        Some(isa) => isa.on_this_cpu(&format!("the {} path", isa.name()))?,
         None => Isa::from_env()?,
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads.unwrap_or(0)).build()?;
