@@ -21,8 +21,9 @@ impl Inputs {
 
 /// SHA-256 (32 hex digits of it) over lobe's version, the scene file as resolved (after `-D`
 /// overrides, re-serialised, so comments and layout do not count), the settings as
-/// resolved (after the command line's), and the contents of every file the scene read
-/// (meshes, MTLs, maps) in the order it read them. Left out, so that they may differ:
+/// resolved (after the command line's), and the digest of the contents of every file the
+/// scene read (meshes, MTLs, maps) in the order it read them (`Inputs`). Left out, so that
+/// they may differ:
 /// - the files' names (`shapes[].file`, `environment.map`): the same scene at another path,
 ///   on another machine, is the same scene;
 /// - `render.spp`, except under the multijitter sampler, whose strata are laid over the
