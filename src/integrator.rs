@@ -14,9 +14,10 @@
 //! box 1.85 → 1.67 s, docs/steps.md).
 
 use crate::accel::{Accel, Intersection};
+use crate::geometry::Ray;
 use crate::sampler::Sampler;
 use crate::scene::Scene;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`,
 /// a² / (a² + b²), written as 1 / (1 + (b/a)²): the squares themselves overflow f32 for
@@ -64,27 +65,73 @@ impl Tracer for Accel {
     }
 }
 
-/// Traces one path from `o` along the unit `d`, its rays answered by `tracer` (in a render,
-/// `scene.accel`). Inlined into each instruction set's copy of the render loop (`isa`).
-#[inline(always)]
-pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, sampler: &mut Sampler) -> PathSample {
-    let settings = &scene.settings;
-    let lights = &scene.lights;
-    let mut out = PathSample::default();
-    let mut l = Vec3::ZERO;
-    let mut beta = Vec3::ONE;
-    // The density with which the last BRDF sample chose `d`, and where it left from.
-    let (mut brdf_pdf, mut from) = (0.0f32, o);
-    let mut depth = 0;
-    loop {
-        // Trace.
-        out.rays += 1;
-        let Some(isect) = tracer.intersect(o, d, f32::INFINITY) else {
-            if let Some(env) = &lights.environment {
-                let w = if depth == 0 { 1.0 } else { power_heuristic(brdf_pdf, lights.pdf_environment(d)) };
-                l += beta * env.radiance(d) * w;
+/// A path between its rays: the ray it traces next, what it carries, and what it has
+/// gathered so far (`out`, whose radiance is the sum before clamping).
+#[derive(Clone, Copy, Debug)]
+pub struct Path {
+    pub o: Vec3,
+    pub d: Vec3,
+    beta: Vec3,
+    /// The density with which the last BRDF sample chose `d`, and where it left from.
+    brdf_pdf: f32,
+    from: Vec3,
+    pub out: PathSample,
+}
+
+/// A shadow ray a path asks for, and what it adds to the path's radiance if unoccluded.
+#[derive(Clone, Copy, Debug)]
+pub struct Shadow {
+    pub ray: Ray,
+    pub contribution: Vec3,
+}
+
+/// What a path's interaction leaves to do: trace a shadow ray, and whether it goes on to
+/// its next ray (`Path::o`, `Path::d`).
+#[derive(Clone, Copy, Debug)]
+pub struct Step {
+    pub shadow: Option<Shadow>,
+    pub goes_on: bool,
+}
+
+impl Path {
+    /// A camera path from `o` along the unit `d`.
+    #[inline(always)]
+    pub fn new(o: Vec3, d: Vec3) -> Self {
+        Path { o, d, beta: Vec3::ONE, brdf_pdf: 0.0, from: o, out: PathSample::default() }
+    }
+
+    /// The path's radiance and first hit, its radiance clamped as the scene asks.
+    #[inline(always)]
+    pub fn finish(&self, scene: &Scene) -> PathSample {
+        let mut out = self.out;
+        if let Some(c) = scene.settings.clamp {
+            let y = crate::lights::luminance(out.radiance);
+            if y > c {
+                out.radiance *= c / y;
             }
-            break;
+        }
+        out
+    }
+
+    /// The path's `depth`-th interaction (0 at the camera ray's hit), given what its ray hit:
+    /// what it emits (weighted by the power heuristic against light sampling when a BRDF
+    /// sample found it); a light sample, whose shadow ray the caller traces; the BRDF sample
+    /// for the next ray, and roulette. The path's rays are counted here, the shadow ray's
+    /// too, as they are asked for.
+    #[inline(always)]
+    pub fn interact(&mut self, scene: &Scene, isect: Option<Intersection>, depth: u32, sampler: &mut Sampler) -> Step {
+        let settings = &scene.settings;
+        let lights = &scene.lights;
+        let (o, d, beta) = (self.o, self.d, self.beta);
+        let out = &mut self.out;
+        let end = Step { shadow: None, goes_on: false };
+        out.rays += 1;
+        let Some(isect) = isect else {
+            if let Some(env) = &lights.environment {
+                let w = if depth == 0 { 1.0 } else { power_heuristic(self.brdf_pdf, lights.pdf_environment(d)) };
+                out.radiance += beta * env.radiance(d) * w;
+            }
+            return end;
         };
         let hit = scene.accel.hit(&isect, o, d);
         // Emit.
@@ -93,12 +140,12 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
             let w = if depth == 0 {
                 1.0
             } else {
-                power_heuristic(brdf_pdf, lights.pdf_area(isect.primitive, from, hit.p, hit.ng))
+                power_heuristic(self.brdf_pdf, lights.pdf_area(isect.primitive, self.from, hit.p, hit.ng))
             };
-            l += beta * le * w;
+            out.radiance += beta * le * w;
         }
         if depth == settings.max_bounces {
-            break;
+            return end;
         }
         let sp = scene.shade(&isect, hit, d);
         if depth == 0 {
@@ -106,6 +153,7 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
+        let mut shadow = None;
         if let Some(ls) = lights.sample(hit.p, sampler.get2())
             && ls.wi.dot(sp.ng) > 0.0
         {
@@ -113,42 +161,78 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, mut o: Vec3, mut d: Vec3, samp
             let e = sp.material().eval(wo, wi);
             if e.f != Vec3::ZERO {
                 out.rays += 1;
-                let shadow = ls.shadow_ray(&hit);
-                if !tracer.occluded(shadow.o, shadow.d, shadow.tmax) {
-                    l += beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
-                }
+                let contribution = beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
+                shadow = Some(Shadow { ray: ls.shadow_ray(&hit), contribution });
             }
         }
         // BRDF sample.
-        let Some(s) = sp.material().sample(wo, sampler.get2()) else { break };
+        let Some(s) = sp.material().sample(wo, sampler.get2()) else { return Step { shadow, goes_on: false } };
         let wi = sp.frame.to_world(s.wi);
         if wi.dot(sp.ng) <= 0.0 {
-            break;
+            return Step { shadow, goes_on: false };
         }
         // Throughput.
-        beta *= s.weight();
-        (brdf_pdf, from) = (s.pdf, hit.p);
-        (o, d) = (hit.spawn_origin(wi), wi);
-        depth += 1;
+        let mut beta = beta * s.weight();
+        (self.brdf_pdf, self.from) = (s.pdf, hit.p);
+        (self.o, self.d) = (hit.spawn_origin(wi), wi);
+        let depth = depth + 1;
         // Roulette, from the `rr_depth`-th interaction on; not before the last segment, whose
         // emission is all a path has left to gather, so that `rr_depth` ≥ `max_bounces` is no
         // roulette at all.
         if depth >= settings.rr_depth && depth < settings.max_bounces {
             let q = beta.max_element().min(0.95);
             if sampler.get1() >= q {
-                break;
+                return Step { shadow, goes_on: false };
             }
             beta /= q;
         }
+        self.beta = beta;
+        Step { shadow, goes_on: true }
     }
-    if let Some(c) = settings.clamp {
-        let y = crate::lights::luminance(l);
-        if y > c {
-            l *= c / y;
+}
+
+/// Sample `k` of pixel (px, py): its camera path, through a point of the pixel that is the
+/// sample's first 2D number, and the sampler it goes on drawing from.
+pub struct CameraPath {
+    pub path: Path,
+    pub sampler: Sampler,
+}
+
+#[inline(always)]
+pub fn camera_path(scene: &Scene, px: u32, py: u32, k: u32) -> CameraPath {
+    let s = &scene.settings;
+    let pixel = py as u64 * s.width as u64 + px as u64;
+    let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64, s.spp);
+    let film = Vec2::new(px as f32, py as f32) + sampler.get2();
+    let d = scene.camera.direction(film, s.width, s.height);
+    CameraPath { path: Path::new(scene.camera.position, d), sampler }
+}
+
+/// Sample `k` of pixel (px, py), traced by `trace`.
+pub fn camera_sample(scene: &Scene, tracer: &impl Tracer, px: u32, py: u32, k: u32) -> PathSample {
+    let CameraPath { path, mut sampler } = camera_path(scene, px, py, k);
+    trace(scene, tracer, path.o, path.d, &mut sampler)
+}
+
+/// Traces one path from `o` along the unit `d`, its rays answered by `tracer`, one ray after
+/// the other: the integrator as a loop, the specification that `Wave` (which advances many
+/// paths a stage at a time) must match bit for bit.
+#[inline(always)]
+pub fn trace(scene: &Scene, tracer: &impl Tracer, o: Vec3, d: Vec3, sampler: &mut Sampler) -> PathSample {
+    let mut path = Path::new(o, d);
+    for depth in 0.. {
+        let isect = tracer.intersect(path.o, path.d, f32::INFINITY);
+        let step = path.interact(scene, isect, depth, sampler);
+        if let Some(Shadow { ray, contribution }) = step.shadow
+            && !tracer.occluded(ray.o, ray.d, ray.tmax)
+        {
+            path.out.radiance += contribution;
+        }
+        if !step.goes_on {
+            break;
         }
     }
-    out.radiance = l;
-    out
+    path.finish(scene)
 }
 
 #[cfg(test)]

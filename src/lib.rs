@@ -40,3 +40,4 @@ pub mod sampling;
 pub mod scene;
 pub mod shading;
 pub mod texture;
+pub mod wave;

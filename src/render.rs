@@ -2,12 +2,10 @@
 //! time limit or an interruption stops on a sample boundary with every pixel at the same
 //! count.
 
-use crate::film::{AovSums, Film, PixelSums, Tile};
-use crate::integrator::{PathSample, Tracer, trace};
+use crate::film::{Film, Tile};
 use crate::isa::Isa;
-use crate::sampler::Sampler;
 use crate::scene::Scene;
-use glam::Vec2;
+use crate::wave::Wave;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -27,7 +25,7 @@ pub struct Options<'a> {
     /// Keep the first hits' albedo, normal and depth (the EXR's AOV layers).
     pub aovs: bool,
     /// The sample indices to take of every pixel; all of them, `0..spp`, when none. They are
-    /// the numbers a render of all would draw for those indices (`camera_sample`), so that
+    /// the numbers a render of all would draw for those indices (`integrator::camera_path`), so that
     /// films of ranges add up to that render's (`Film::append`).
     pub samples: Option<std::ops::Range<u32>>,
     /// The instruction set to render with; none: `Isa::from_env` (`LOBE_ISA`, or the widest).
@@ -131,18 +129,6 @@ pub(crate) fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
     out
 }
 
-/// Sample `k` of pixel (px, py): the path of its camera ray, through a point of the pixel
-/// that is the sample's first 2D number.
-#[inline(always)]
-pub fn camera_sample(scene: &Scene, tracer: &impl Tracer, px: u32, py: u32, k: u32) -> PathSample {
-    let s = &scene.settings;
-    let pixel = py as u64 * s.width as u64 + px as u64;
-    let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64, s.spp);
-    let film = Vec2::new(px as f32, py as f32) + sampler.get2();
-    let d = scene.camera.direction(film, s.width, s.height);
-    trace(scene, tracer, scene.camera.position, d, &mut sampler)
-}
-
 /// Renders `samples` of every pixel of `tile` into its sums, which it clears first, with the
 /// render loop compiled for `isa` (which the CPU must have: `Isa::available`).
 fn render_tile(isa: Isa, scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
@@ -168,29 +154,14 @@ fn render_tile(isa: Isa, scene: &Scene, tile: &mut Tile, samples: std::ops::Rang
     render_tile_for(scene, tile, samples)
 }
 
-/// `render_tile`'s body, inlined into each instruction set's copy (with `camera_sample` and the
-/// integrator's `trace`), so that all of it is compiled for that set.
+/// `render_tile`'s body, inlined into each instruction set's copy (with the wave's stages and
+/// the integrator's steps), so that all of it is compiled for that set.
 #[inline(always)]
 fn render_tile_for(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
     tile.clear();
-    let (x0, y0, w, h) = (tile.x0, tile.y0, tile.width, tile.height);
-    for y in 0..h {
-        for x in 0..w {
-            let (px, py) = (x0 + x, y0 + y);
-            let j = (y * w + x) as usize;
-            for k in samples.clone() {
-                let p = camera_sample(scene, &scene.accel, px, py, k);
-                tile.rays += p.rays as u64;
-                if !p.radiance.is_finite() {
-                    tile.nonfinite += 1;
-                    continue;
-                }
-                tile.sums[j] += PixelSums::of(p.radiance);
-                if let Some(a) = tile.aovs.get_mut(j) {
-                    *a += AovSums::of(p.albedo, p.normal, p.depth);
-                }
-            }
-        }
+    let mut wave = Wave::default();
+    for k in samples {
+        wave.render(scene, &scene.accel, tile, k);
     }
 }
 

@@ -4,9 +4,11 @@
 //! that the test harness's own allocations elsewhere do not count.
 
 use glam::Vec2;
+use lobe::film::Tile;
 use lobe::integrator::trace;
 use lobe::sampler::{Sampler, SamplerKind};
 use lobe::scene::{Overrides, Scene, parse_defines};
+use lobe::wave::Wave;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
@@ -63,4 +65,21 @@ fn tracing_paths_allocates_nothing() {
             assert_eq!(allocations_while_tracing(scene, kind), 0, "{name}, {kind:?}");
         }
     }
+}
+
+/// A wave (`lobe::wave`), once its buffers have grown to a tile's paths, renders further
+/// tiles without allocating.
+#[test]
+fn a_grown_wave_allocates_nothing() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::load(&root.join("scenes/default.toml"), &Overrides::default()).unwrap();
+    let mut tile = Tile::new(96, 64, 16, 16, true);
+    let mut wave = Wave::default();
+    wave.render(&scene, &scene.accel, &mut tile, 0);
+    let before = ALLOCATIONS.with(Cell::get);
+    for k in 1..4 {
+        wave.render(&scene, &scene.accel, &mut tile, k);
+    }
+    assert_eq!(ALLOCATIONS.with(Cell::get) - before, 0);
+    assert!(tile.rays > 3 * 256, "the paths went somewhere ({} rays)", tile.rays);
 }

@@ -98,7 +98,7 @@ impl Bvh4 {
     /// Walks the nodes `r` enters within its (0, tmax), nearest child first, handing each
     /// leaf to `leaf`, which may shorten `tmax` (a closer hit) and returns true to stop.
     #[inline(always)]
-    pub(super) fn traverse(&self, r: &BoxRay, tmax: &mut f32, mut leaf: impl FnMut(u32, &mut f32) -> bool) {
+    pub(super) fn traverse(&self, r: &BoxRay, tmax: &mut f32, leaf: &mut impl Leaf) {
         if self.root == EMPTY {
             return;
         }
@@ -116,7 +116,7 @@ impl Bvh4 {
         let mut current = self.root;
         loop {
             if current & LEAF != 0 {
-                if leaf(current, tmax) {
+                if leaf.visit(current, tmax) {
                     return;
                 }
             } else {
@@ -171,6 +171,15 @@ impl Bvh4 {
     pub(super) fn memory_bytes(&self) -> usize {
         std::mem::size_of_val(self.nodes.as_slice())
     }
+}
+
+/// What a traversal does at each leaf it reaches (`Bvh4::traverse`). A trait, not a closure,
+/// for its `#[inline(always)]`: LLVM left the closures out of line, and so compiled for the
+/// baseline instruction set under every render loop's (`isa`).
+pub(super) trait Leaf {
+    /// Tests the leaf `code` (`leaf_range`) against the ray within (0, tmax), shortening
+    /// `tmax` to a closer hit; true to end the traversal.
+    fn visit(&mut self, code: u32, tmax: &mut f32) -> bool;
 }
 
 /// A traversal stack of `n` entries for a tree deeper than the fixed one holds; out of line, so

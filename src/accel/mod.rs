@@ -21,7 +21,7 @@ mod quad4;
 mod triangle4;
 
 use crate::geometry::{self, Hit, Primitive};
-use bvh4::{BoxRay, Bvh4, leaf_code, leaf_range};
+use bvh4::{BoxRay, Bvh4, Leaf, leaf_code, leaf_range};
 use glam::{Vec2, Vec3};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
@@ -180,17 +180,11 @@ impl Accel {
         if let Some(PacketHit { packet, lane, uv: st }) = self.quads.intersect(&r, &ray, &mut t) {
             (slot, uv) = (Some(Slot::Quad { packet, lane }), st);
         }
-        self.shapes.traverse(&r, &mut t, |code, t| {
-            let (first, size) = leaf_range(code);
-            for (k, p) in self.analytic[first..first + size].iter().enumerate() {
-                let tp = p.intersect(&ray, 0.0, *t);
-                if tp < *t {
-                    *t = tp;
-                    slot = Some(Slot::Analytic((first + k) as u32));
-                }
-            }
-            false
-        });
+        let mut shapes = NearestShape { shapes: &self.analytic, ray: &ray, best: None };
+        self.shapes.traverse(&r, &mut t, &mut shapes);
+        if let Some(i) = shapes.best {
+            slot = Some(Slot::Analytic(i));
+        }
         if let Some(PacketHit { packet, lane, uv: b }) = self.triangles.intersect(&r, &ray, &mut t) {
             (slot, uv) = (Some(Slot::Triangle { packet, lane }), b);
         }
@@ -216,13 +210,9 @@ impl Accel {
         if self.quads.occluded(&r, &ray, tmax) {
             return true;
         }
-        let mut hit = false;
-        self.shapes.traverse(&r, &mut { tmax }, |code, t| {
-            let (first, size) = leaf_range(code);
-            hit = self.analytic[first..first + size].iter().any(|p| p.intersect(&ray, 0.0, *t) < *t);
-            hit
-        });
-        hit || self.triangles.occluded(&r, &ray, tmax)
+        let mut shapes = AnyShape { shapes: &self.analytic, ray: &ray, hit: false };
+        self.shapes.traverse(&r, &mut { tmax }, &mut shapes);
+        shapes.hit || self.triangles.occluded(&r, &ray, tmax)
     }
 
     /// Where the ray o + t·d of `isect` landed: for packed primitives from the surface
@@ -302,6 +292,44 @@ impl Accel {
             + self.shapes.memory_bytes()
             + std::mem::size_of_val(self.analytic.as_slice())
             + std::mem::size_of_val(self.analytic_group.as_slice())
+    }
+}
+
+/// A closest-hit traversal's leaf test over spheres and cylinders: the nearest so far.
+struct NearestShape<'a> {
+    shapes: &'a [Primitive],
+    ray: &'a geometry::TestRay,
+    best: Option<u32>,
+}
+
+impl Leaf for NearestShape<'_> {
+    #[inline(always)]
+    fn visit(&mut self, code: u32, t: &mut f32) -> bool {
+        let (first, size) = leaf_range(code);
+        for (k, p) in self.shapes[first..first + size].iter().enumerate() {
+            let tp = p.intersect(self.ray, 0.0, *t);
+            if tp < *t {
+                *t = tp;
+                self.best = Some((first + k) as u32);
+            }
+        }
+        false
+    }
+}
+
+/// A shadow ray's leaf test over spheres and cylinders.
+struct AnyShape<'a> {
+    shapes: &'a [Primitive],
+    ray: &'a geometry::TestRay,
+    hit: bool,
+}
+
+impl Leaf for AnyShape<'_> {
+    #[inline(always)]
+    fn visit(&mut self, code: u32, t: &mut f32) -> bool {
+        let (first, size) = leaf_range(code);
+        self.hit = self.shapes[first..first + size].iter().any(|p| p.intersect(self.ray, 0.0, *t) < *t);
+        self.hit
     }
 }
 

@@ -2,7 +2,7 @@
 //! one kind's packets under its own 4-wide BVH.
 
 use super::build_bvh2;
-use super::bvh4::{BoxRay, Bvh4, LEAF_MAX, leaf_code, leaf_range};
+use super::bvh4::{BoxRay, Bvh4, LEAF_MAX, Leaf, leaf_code, leaf_range};
 use crate::geometry::{self, Primitive};
 use glam::{Vec2, Vec3, Vec4};
 use obvhs::bvh2::Bvh2;
@@ -159,36 +159,16 @@ impl<P: Packet> Packed<P> {
     /// The nearest hit closer than `t_best`, shortening `t_best`.
     #[inline(always)]
     pub(super) fn intersect(&self, r: &BoxRay, ray: &geometry::TestRay, t_best: &mut f32) -> Option<PacketHit> {
-        let mut best = None;
-        let mut prepared = None;
-        self.bvh.traverse(r, t_best, |code, t_best| {
-            let prepared = prepared.get_or_insert_with(|| P::prepare(ray));
-            let (first, count) = leaf_range(code);
-            for packet in first..first + count {
-                if let Some(LaneHit { lane, t, uv }) =
-                    self.packets[packet].intersect(&self.positions, ray, prepared, *t_best)
-                {
-                    *t_best = t;
-                    best = Some(PacketHit { packet: packet as u32, lane: lane as u8, uv });
-                }
-            }
-            false
-        });
-        best
+        let mut leaf = Nearest { set: self, ray, prepared: None, best: None };
+        self.bvh.traverse(r, t_best, &mut leaf);
+        leaf.best
     }
 
     #[inline(always)]
     pub(super) fn occluded(&self, r: &BoxRay, ray: &geometry::TestRay, tmax: f32) -> bool {
-        let (mut hit, mut prepared) = (false, None);
-        self.bvh.traverse(r, &mut { tmax }, |code, t| {
-            let prepared = prepared.get_or_insert_with(|| P::prepare(ray));
-            let (first, count) = leaf_range(code);
-            hit = self.packets[first..first + count]
-                .iter()
-                .any(|p| p.intersect(&self.positions, ray, prepared, *t).is_some());
-            hit
-        });
-        hit
+        let mut leaf = Any { set: self, ray, prepared: None, hit: false };
+        self.bvh.traverse(r, &mut { tmax }, &mut leaf);
+        leaf.hit
     }
 
     /// Primitive number `id`, which this set must hold.
@@ -215,6 +195,56 @@ impl<P: Packet> Packed<P> {
             + std::mem::size_of_val(self.positions.as_slice())
             + std::mem::size_of_val(self.info.as_slice())
             + std::mem::size_of_val(self.groups.as_slice())
+    }
+}
+
+/// A closest-hit traversal's leaf test: the nearest lane hit so far.
+struct Nearest<'a, P: Packet> {
+    set: &'a Packed<P>,
+    ray: &'a geometry::TestRay,
+    /// The ray's set-up for this kind's test, made at the first leaf (most rays of a scene
+    /// never reach some of its BVHs).
+    prepared: Option<P::Prepared>,
+    best: Option<PacketHit>,
+}
+
+impl<P: Packet> Leaf for Nearest<'_, P> {
+    #[inline(always)]
+    fn visit(&mut self, code: u32, t_best: &mut f32) -> bool {
+        let prepared = self.prepared.get_or_insert_with(|| P::prepare(self.ray));
+        let (first, count) = leaf_range(code);
+        for packet in first..first + count {
+            if let Some(LaneHit { lane, t, uv }) =
+                self.set.packets[packet].intersect(&self.set.positions, self.ray, prepared, *t_best)
+            {
+                *t_best = t;
+                self.best = Some(PacketHit { packet: packet as u32, lane: lane as u8, uv });
+            }
+        }
+        false
+    }
+}
+
+/// A shadow ray's leaf test: whether any lane is hit.
+struct Any<'a, P: Packet> {
+    set: &'a Packed<P>,
+    ray: &'a geometry::TestRay,
+    prepared: Option<P::Prepared>,
+    hit: bool,
+}
+
+impl<P: Packet> Leaf for Any<'_, P> {
+    #[inline(always)]
+    fn visit(&mut self, code: u32, t: &mut f32) -> bool {
+        let prepared = self.prepared.get_or_insert_with(|| P::prepare(self.ray));
+        let (first, count) = leaf_range(code);
+        for packet in &self.set.packets[first..first + count] {
+            if packet.intersect(&self.set.positions, self.ray, prepared, *t).is_some() {
+                self.hit = true;
+                return true;
+            }
+        }
+        false
     }
 }
 

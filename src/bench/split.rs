@@ -3,7 +3,9 @@
 use crate::accel::Accel;
 use crate::geometry::Ray;
 use crate::integrator::Tracer;
+use crate::film::Tile;
 use crate::render;
+use crate::wave::Wave;
 use crate::scene::Scene;
 use glam::Vec3;
 use std::time::Instant;
@@ -43,21 +45,18 @@ impl Tracer for RayLog<'_> {
     }
 }
 
-/// Every sample of every pixel of `scene`, tile by tile as `render` takes them, its rays
-/// answered by `tracer`; the sum of the radiance, so that none of the work is optimised away.
-fn render_samples(scene: &Scene, tracer: &impl Tracer) -> f32 {
+/// Every sample of every pixel of `scene`, tile by tile and wave by wave as `render` takes
+/// them (without the film), its rays answered by `tracer`.
+fn render_samples(scene: &Scene, tracer: &impl Tracer) {
     let s = &scene.settings;
-    let mut sum = 0.0;
+    let mut wave = Wave::default();
     for (x0, y0, w, h) in render::tiles(s.width, s.height) {
-        for py in y0..y0 + h {
-            for px in x0..x0 + w {
-                for k in 0..s.spp {
-                    sum += render::camera_sample(scene, tracer, px, py, k).radiance.x;
-                }
-            }
+        let mut tile = Tile::new(x0, y0, w, h, false);
+        for k in 0..s.spp {
+            wave.render(scene, tracer, &mut tile, k);
         }
+        std::hint::black_box(&tile);
     }
-    sum
 }
 
 /// Splits a 1-thread render of `scene` into tracing and the rest (`TracingSplit`). The
@@ -74,7 +73,7 @@ pub fn tracing_split(scene: &Scene, repeats: u32) -> TracingSplit {
     let (mut render_seconds, mut tracing_seconds) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats.max(1) {
         render_seconds = render_seconds.min(seconds(&|| {
-            std::hint::black_box(render_samples(scene, &scene.accel));
+            render_samples(scene, &scene.accel);
         }));
         tracing_seconds = tracing_seconds.min(seconds(&|| {
             for &(r, shadow) in &rays {

@@ -14,6 +14,7 @@ mod roulette;
 mod stability;
 mod stripes;
 mod textures;
+mod wave;
 
 use lobe::film::Film;
 use lobe::render::{Options, render};

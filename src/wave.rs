@@ -1,0 +1,102 @@
+//! The integrator's paths advanced together: one sample of every pixel of a tile, a stage at
+//! a time over all the paths still going (closest hits, interactions, shadow rays), where
+//! `integrator::trace` takes one path's rays one after the other. Each path does what `trace`
+//! would do with it, number for number and bit for bit (`tests/render/wave.rs`); what
+//! changes is the order of the work, so that each stage is one loop over many paths.
+
+use crate::accel::Intersection;
+use crate::film::{AovSums, PixelSums, Tile};
+use crate::integrator::{CameraPath, Path, Shadow, Tracer, camera_path};
+use crate::sampler::Sampler;
+use crate::scene::Scene;
+
+/// The buffers of a tile's paths, kept from one wave to the next so that a wave allocates
+/// nothing once they have grown to a tile's size.
+#[derive(Default)]
+pub struct Wave {
+    paths: Vec<Path>,
+    samplers: Vec<Sampler>,
+    /// The paths still going, by index, in the order they started.
+    live: Vec<u32>,
+    next: Vec<u32>,
+    /// The closest hit of each live path's ray.
+    hits: Vec<Option<Intersection>>,
+    /// Shadow rays asked for in this round, with the path that asked.
+    shadows: Vec<(u32, Shadow)>,
+}
+
+impl Wave {
+    /// Sample `k` of every pixel of `tile`, its rays answered by `tracer`, added to the
+    /// tile's sums.
+    #[inline(always)]
+    pub fn render(&mut self, scene: &Scene, tracer: &impl Tracer, tile: &mut Tile, k: u32) {
+        self.paths.clear();
+        self.samplers.clear();
+        for y in tile.y0..tile.y0 + tile.height {
+            for x in tile.x0..tile.x0 + tile.width {
+                let CameraPath { path, sampler } = camera_path(scene, x, y, k);
+                self.paths.push(path);
+                self.samplers.push(sampler);
+            }
+        }
+        // Each round's lists hold at most one entry a path: sized once, so that a later wave
+        // with more of its paths alive at some round does not grow them.
+        let n = self.paths.len();
+        for list in [&mut self.live, &mut self.next] {
+            list.clear();
+            list.reserve(n);
+        }
+        self.hits.clear();
+        self.hits.reserve(n);
+        self.shadows.clear();
+        self.shadows.reserve(n);
+        for i in 0..n as u32 {
+            self.live.push(i);
+        }
+        for depth in 0.. {
+            if self.live.is_empty() {
+                break;
+            }
+            // Closest hits.
+            self.hits.clear();
+            // A loop, not `extend` over a map: LLVM left the adapter's fold out of line,
+            // where it is compiled for the baseline instruction set, not this path's.
+            for &i in &self.live {
+                let p = &self.paths[i as usize];
+                self.hits.push(tracer.intersect(p.o, p.d, f32::INFINITY));
+            }
+            // Interactions.
+            self.shadows.clear();
+            self.next.clear();
+            for (&i, &isect) in self.live.iter().zip(&self.hits) {
+                let (path, sampler) = (&mut self.paths[i as usize], &mut self.samplers[i as usize]);
+                let step = path.interact(scene, isect, depth, sampler);
+                if let Some(shadow) = step.shadow {
+                    self.shadows.push((i, shadow));
+                }
+                if step.goes_on {
+                    self.next.push(i);
+                }
+            }
+            // Shadow rays.
+            for &(i, Shadow { ray, contribution }) in &self.shadows {
+                if !tracer.occluded(ray.o, ray.d, ray.tmax) {
+                    self.paths[i as usize].out.radiance += contribution;
+                }
+            }
+            std::mem::swap(&mut self.live, &mut self.next);
+        }
+        for (j, path) in self.paths.iter().enumerate() {
+            let p = path.finish(scene);
+            tile.rays += p.rays as u64;
+            if !p.radiance.is_finite() {
+                tile.nonfinite += 1;
+                continue;
+            }
+            tile.sums[j] += PixelSums::of(p.radiance);
+            if let Some(a) = tile.aovs.get_mut(j) {
+                *a += AovSums::of(p.albedo, p.normal, p.depth);
+            }
+        }
+    }
+}

@@ -1,0 +1,112 @@
+//! The renderer advances a tile's paths together, a stage at a time (`lobe::wave`); each path
+//! must come out as the one-path loop (`integrator::trace`, the specification) traces it, to
+//! the bit: the same numbers drawn, the same rays, the same sums. Checked on scenes that
+//! reach every branch of an interaction: analytic shapes under glossy and brushed lobes and
+//! a sky (the default scene), a closed room of triangles with no environment, a mesh on a
+//! ground of two triangles under a sky, roulette and clamping, and a textured mesh lit by an
+//! environment map.
+
+use super::temp_dir;
+use lobe::film::{AovSums, PixelSums};
+use lobe::integrator::camera_sample;
+use lobe::render::{Options, render};
+use lobe::scene::{Overrides, Scene, parse_defines};
+use std::path::Path;
+
+/// Every pixel's sums and ray count, by `integrator::camera_sample` per sample.
+fn traced(scene: &Scene) -> (Vec<PixelSums>, Vec<AovSums>, u64) {
+    let s = &scene.settings;
+    let (mut sums, mut aovs, mut rays) = (Vec::new(), Vec::new(), 0);
+    for y in 0..s.height {
+        for x in 0..s.width {
+            let (mut sum, mut aov) = (PixelSums::default(), AovSums::default());
+            for k in 0..s.spp {
+                let p = camera_sample(scene, &scene.accel, x, y, k);
+                rays += p.rays as u64;
+                assert!(p.radiance.is_finite());
+                sum += PixelSums::of(p.radiance);
+                aov += AovSums::of(p.albedo, p.normal, p.depth);
+            }
+            sums.push(sum);
+            aovs.push(aov);
+        }
+    }
+    (sums, aovs, rays)
+}
+
+fn assert_wave_is_trace(name: &str, scene: &Scene) {
+    let film = render(scene, Options { aovs: true, ..Default::default() }, &|_| ()).unwrap().film;
+    let (sums, aovs, rays) = traced(scene);
+    assert_eq!(film.rays, rays, "{name}: rays");
+    assert!(film.sums() == sums.as_slice(), "{name}: radiance sums differ");
+    assert!(film.aov_sums() == aovs.as_slice(), "{name}: AOV sums differ");
+}
+
+/// A textured quad (`map_Kd`) seen at a slant, beside a glossy sphere, lit by a quad light
+/// and an environment map that takes light samples.
+fn textured_scene_in_an_environment_map() -> Scene {
+    let dir = temp_dir("wave-textured");
+    image::RgbImage::from_fn(4, 4, |x, y| image::Rgb([40 + 50 * x as u8, 200 - 40 * y as u8, 90]))
+        .save(dir.join("tex.png"))
+        .unwrap();
+    std::fs::write(dir.join("quad.obj"), "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl t\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n").unwrap();
+    std::fs::write(dir.join("quad.mtl"), "newmtl t\nKd 0.5 0.5 0.5\nmap_Kd tex.png\n").unwrap();
+    exr::prelude::write_rgb_file(dir.join("sky.exr"), 8, 4, |x, y| (0.2 + 0.1 * x as f32, 0.3, 0.1 + 0.4 * y as f32))
+        .unwrap();
+    let text = r#"
+[camera]
+position = [0.5, 0.8, 2.5]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 60.0
+[film]
+width = 20
+height = 20
+[render]
+spp = 3
+[environment]
+map = "sky.exr"
+[materials.metal]
+type = "ashikhmin-shirley"
+rs = 0.7
+rd = [0.2, 0.1, 0.1]
+nu = 50.0
+nv = 5.0
+[[shapes]]
+type = "mesh"
+file = "quad.obj"
+[[shapes]]
+type = "sphere"
+center = [0.3, 0.2, 0.4]
+radius = 0.3
+material = "metal"
+[[lights]]
+type = "quad"
+corner = [-0.5, 2.0, -0.5]
+edge1 = [1.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, 1.0]
+radiance = [4.0, 4.0, 4.0]
+"#;
+    Scene::parse(text, &dir.join("s.toml"), &Overrides::default()).unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+#[test]
+fn the_wave_renders_what_the_one_path_loop_traces() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (file, defines) in [
+        ("scenes/default.toml", &[][..]),
+        ("scenes/bench/cornell-closed.toml", &[][..]),
+        ("scenes/bench/bunny-ground.toml", &[][..]),
+        ("scenes/default.toml", &["render.rr_depth=1", "render.clamp=0.5", "render.max_bounces=5"][..]),
+    ] {
+        // 20 × 20: a full 16 × 16 tile and partial ones beside it.
+        let overrides = Overrides {
+            width: Some(20),
+            height: Some(20),
+            spp: Some(3),
+            ..Overrides::defines(parse_defines(defines.iter().copied()).unwrap())
+        };
+        let scene = Scene::load(&root.join(file), &overrides).unwrap();
+        assert_wave_is_trace(&format!("{file} {defines:?}"), &scene);
+    }
+    assert_wave_is_trace("textured quad under an environment map", &textured_scene_in_an_environment_map());
+}
