@@ -1,22 +1,26 @@
-//! Unidirectional path tracing with next-event estimation, the whole integrator in one loop.
+//! Unidirectional path tracing with next-event estimation: one interaction of a path
+//! (`Path::interact`), and the one-path loop over them (`trace`), the specification that the
+//! renderer's waves of paths (`crate::wave`) match bit for bit.
 //!
 //! At each surface interaction: add what the ray hit emits (weighted by the power heuristic
-//! against light sampling when a BRDF sample found it); sample one light by power and trace a
-//! shadow ray (weighted against BRDF sampling); sample the BRDF with the scene's strategy
+//! against light sampling when a BRDF sample found it); sample one light by power and ask for
+//! a shadow ray (weighted against BRDF sampling); sample the BRDF with the scene's strategy
 //! (`mis`, `lobe` or `cosine`, the BRDF module's one-sample mixture) for the next direction;
-//! Russian roulette from the `rr_depth`-th interaction on (`Settings::default`: the 3rd), never before a path's last segment. `max_bounces` counts surface
-//! interactions: 1 is direct lighting only.
+//! Russian roulette from the `rr_depth`-th interaction on (`Settings::default`: the 3rd),
+//! never before a path's last segment. `max_bounces` counts surface interactions: 1 is direct
+//! lighting only. An interaction's random numbers are drawn before it (`Numbers`), so that a
+//! wave draws them for all its paths at once.
 //!
-//! The steps of a hit (`Accel::intersect`, `Accel::hit`, `Scene::shade`, `Lights::sample`,
-//! `Material::sample`) are inlined into this loop. Called, they returned their structs through
-//! memory, and the loop read them back before the stores had landed: store-forwarding stalls
-//! were the hottest instructions of a profile. Inlined, the values stay in registers (Cornell
-//! box 1.85 → 1.67 s, docs/steps.md).
+//! The steps of a hit (`Accel::hit`, `Scene::shade`, `Lights::sample`, `Material::sample`) are
+//! inlined into the interaction. Called, they returned their structs through memory, read
+//! back before the stores had landed: store-forwarding stalls were the hottest instructions
+//! of a profile. Inlined, the values stay in registers (Cornell box 1.85 → 1.67 s,
+//! docs/steps.md).
 
 use crate::accel::{Accel, Intersection};
 use crate::geometry::Ray;
 use crate::sampler::Sampler;
-use crate::scene::Scene;
+use crate::scene::{Scene, Settings};
 use glam::{Vec2, Vec3};
 
 /// The power heuristic (β = 2) weight of a strategy with density `a` against one with `b`,
@@ -85,6 +89,45 @@ pub struct Shadow {
     pub contribution: Vec3,
 }
 
+/// The numbers an interaction draws, in the order it takes them from its path's sampler: a
+/// light sample's, the BRDF sample's and, where roulette may end the path after it, the
+/// roulette number (`Numbers::draw`). Drawn ahead of the interaction, so that a wave draws
+/// them for all its paths in one stage (`Sampler::get2_each`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Numbers {
+    pub light: Vec2,
+    pub brdf: Vec2,
+    pub roulette: f32,
+}
+
+impl Numbers {
+    /// Whether the interaction at `depth` draws any numbers: the last one only gathers
+    /// emission.
+    #[inline(always)]
+    pub fn drawn_at(settings: &Settings, depth: u32) -> bool {
+        depth < settings.max_bounces
+    }
+
+    /// Whether the interaction at `depth` draws a roulette number: from the `rr_depth`-th
+    /// interaction on, not before the path's last segment, whose emission is all it has left
+    /// to gather (so that `rr_depth` ≥ `max_bounces` is no roulette at all).
+    #[inline(always)]
+    pub fn roulette_at(settings: &Settings, depth: u32) -> bool {
+        depth + 1 >= settings.rr_depth && depth + 1 < settings.max_bounces
+    }
+
+    /// The numbers of the interaction at `depth`, from `sampler`.
+    #[inline(always)]
+    pub fn draw(settings: &Settings, depth: u32, sampler: &mut Sampler) -> Self {
+        if !Self::drawn_at(settings, depth) {
+            return Numbers::default();
+        }
+        let (light, brdf) = (sampler.get2(), sampler.get2());
+        let roulette = if Self::roulette_at(settings, depth) { sampler.get1() } else { 0.0 };
+        Numbers { light, brdf, roulette }
+    }
+}
+
 /// What a path's interaction leaves to do: trace a shadow ray, and whether it goes on to
 /// its next ray (`Path::o`, `Path::d`).
 #[derive(Clone, Copy, Debug)]
@@ -116,10 +159,10 @@ impl Path {
     /// The path's `depth`-th interaction (0 at the camera ray's hit), given what its ray hit:
     /// what it emits (weighted by the power heuristic against light sampling when a BRDF
     /// sample found it); a light sample, whose shadow ray the caller traces; the BRDF sample
-    /// for the next ray, and roulette. The path's rays are counted here, the shadow ray's
-    /// too, as they are asked for.
+    /// for the next ray, and roulette, each from its number in `u` (`Numbers::draw`). The
+    /// path's rays are counted here, the shadow ray's too, as they are asked for.
     #[inline(always)]
-    pub fn interact(&mut self, scene: &Scene, isect: Option<Intersection>, depth: u32, sampler: &mut Sampler) -> Step {
+    pub fn interact(&mut self, scene: &Scene, isect: Option<Intersection>, depth: u32, u: Numbers) -> Step {
         let settings = &scene.settings;
         let lights = &scene.lights;
         let (o, d, beta) = (self.o, self.d, self.beta);
@@ -154,7 +197,7 @@ impl Path {
         let wo = sp.frame.to_local(-d);
         // Light sample.
         let mut shadow = None;
-        if let Some(ls) = lights.sample(hit.p, sampler.get2())
+        if let Some(ls) = lights.sample(hit.p, u.light)
             && ls.wi.dot(sp.ng) > 0.0
         {
             let wi = sp.frame.to_local(ls.wi);
@@ -166,7 +209,7 @@ impl Path {
             }
         }
         // BRDF sample.
-        let Some(s) = sp.material().sample(wo, sampler.get2()) else { return Step { shadow, goes_on: false } };
+        let Some(s) = sp.material().sample(wo, u.brdf) else { return Step { shadow, goes_on: false } };
         let wi = sp.frame.to_world(s.wi);
         if wi.dot(sp.ng) <= 0.0 {
             return Step { shadow, goes_on: false };
@@ -175,13 +218,10 @@ impl Path {
         let mut beta = beta * s.weight();
         (self.brdf_pdf, self.from) = (s.pdf, hit.p);
         (self.o, self.d) = (hit.spawn_origin(wi), wi);
-        let depth = depth + 1;
-        // Roulette, from the `rr_depth`-th interaction on; not before the last segment, whose
-        // emission is all a path has left to gather, so that `rr_depth` ≥ `max_bounces` is no
-        // roulette at all.
-        if depth >= settings.rr_depth && depth < settings.max_bounces {
+        // Roulette (`Numbers::roulette_at` says where).
+        if Numbers::roulette_at(settings, depth) {
             let q = beta.max_element().min(0.95);
-            if sampler.get1() >= q {
+            if u.roulette >= q {
                 return Step { shadow, goes_on: false };
             }
             beta /= q;
@@ -222,7 +262,8 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, o: Vec3, d: Vec3, sampler: &mu
     let mut path = Path::new(o, d);
     for depth in 0.. {
         let isect = tracer.intersect(path.o, path.d, f32::INFINITY);
-        let step = path.interact(scene, isect, depth, sampler);
+        let u = Numbers::draw(&scene.settings, depth, sampler);
+        let step = path.interact(scene, isect, depth, u);
         if let Some(Shadow { ray, contribution }) = step.shadow
             && !tracer.occluded(ray.o, ray.d, ray.tmax)
         {

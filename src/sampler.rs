@@ -22,8 +22,6 @@
 
 use crate::sampling::ONE_MINUS_EPSILON;
 use glam::Vec2;
-use rand::Rng;
-use rand_pcg::Pcg32;
 
 /// Which numbers a render draws; `render.sampler` in a scene file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -68,27 +66,37 @@ const STRATIFIED_DIMENSIONS: u64 = 8;
 /// cells apart.
 const MULTIJITTER_CELLS: u32 = 1 << 24;
 
+/// Samplers whose multijitter hashes `Sampler::get2_each` takes together: eight 64-bit lanes
+/// fill an AVX-512 register, sixteen 32-bit ones too.
+const LANES: usize = 8;
+
 pub struct Sampler {
     kind: SamplerKind,
-    rng: Pcg32,
+    rng: Pcg,
     /// Hash of (seed, pixel), for the stratified samplers' per-dimension seeds.
     pixel_hash: u64,
     /// The sample index bit-reversed, for the Sobol sampler.
     index_reversed: u32,
-    /// The multijitter pattern, by the lengths its permutations take: its strata in 1D (the
-    /// sample count); in 2D its cells, m = 2^log2_m columns by n rows (m·n ≥ count), and the
-    /// n rows and m columns, over which a cell's fine column and fine row are permuted; then
-    /// 1/(m·n), and this sample's place in the strata and the cells (the index modulo their
-    /// number).
+    /// The multijitter pattern in 1D, by the length its permutation takes: its strata (the
+    /// sample count), and this sample's place in them (the index modulo their number).
     strata: Domain,
+    in_count: u32,
+    grid: Grid,
+    dimension: u64,
+}
+
+/// The multijitter pattern in 2D, by the lengths its permutations take: its cells, m = 2^log2_m
+/// columns by n rows (m·n ≥ count), and the n rows and m columns, over which a cell's fine
+/// column and fine row are permuted; then 1/(m·n), and this sample's place in the cells (the
+/// index modulo their number). The same for every pixel's sample of one index and count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Grid {
     cells: Domain,
     columns: Domain,
     rows: Domain,
     log2_m: u32,
     inv_cells: f32,
-    in_count: u32,
     in_grid: u32,
-    dimension: u64,
 }
 
 impl Sampler {
@@ -104,8 +112,7 @@ impl Sampler {
     // it set up the permutations' domains.
     #[inline(always)]
     pub fn new(kind: SamplerKind, seed: u64, pixel: u64, sample: u64, count: u32) -> Self {
-        let state = splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample)));
-        let rng = Pcg32::new(state, 0x0a02_bdbf_7bb3_c0a7);
+        let rng = Pcg::new(splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample))));
         let pixel_hash = splitmix64(seed ^ splitmix64(pixel));
         let count = count.clamp(1, MULTIJITTER_CELLS);
         // Kensler's grid for a square pixel has ⌊√count⌋ columns; a power of two instead makes
@@ -128,13 +135,15 @@ impl Sampler {
             pixel_hash,
             index_reversed,
             strata: Domain::new(count),
-            cells: Domain::new(cells),
-            columns: Domain::new(1 << log2_m),
-            rows: Domain::new(n),
-            log2_m,
-            inv_cells,
             in_count,
-            in_grid,
+            grid: Grid {
+                cells: Domain::new(cells),
+                columns: Domain::new(1 << log2_m),
+                rows: Domain::new(n),
+                log2_m,
+                inv_cells,
+                in_grid,
+            },
             dimension: 0,
         }
     }
@@ -142,14 +151,14 @@ impl Sampler {
     #[inline]
     pub fn get1(&mut self) -> f32 {
         if self.kind == SamplerKind::Independent || self.dimension >= STRATIFIED_DIMENSIONS {
-            return self.rng.random();
+            return self.rng.next_f32();
         }
         let keys = self.next_keys();
         let (shuffle, sx) = (keys.shuffle(), keys.sx());
         if self.kind == SamplerKind::Multijitter {
             // One sample in each of `count` strata.
-            let stratum = self.strata.kensler_permute(self.in_count, shuffle, keys.rotations()[0]);
-            return ((stratum as f32 + self.rng.random::<f32>()) / self.strata.len as f32).min(ONE_MINUS_EPSILON);
+            let [stratum] = self.strata.kensler_permute([self.in_count], [shuffle], [keys.rotations()[0]]);
+            return ((stratum as f32 + self.rng.next_f32()) / self.strata.len as f32).min(ONE_MINUS_EPSILON);
         }
         to_unit(laine_karras(self.shuffled_index(shuffle), sx).reverse_bits())
     }
@@ -157,7 +166,7 @@ impl Sampler {
     #[inline(always)]
     pub fn get2(&mut self) -> Vec2 {
         if self.kind == SamplerKind::Independent || self.dimension >= STRATIFIED_DIMENSIONS {
-            return Vec2::new(self.rng.random(), self.rng.random());
+            return Vec2::new(self.rng.next_f32(), self.rng.next_f32());
         }
         let keys = self.next_keys();
         if self.kind == SamplerKind::Multijitter {
@@ -173,25 +182,68 @@ impl Sampler {
         Vec2::new(to_unit(x), to_unit(y))
     }
 
-    /// Kensler's `cmj`: the sample's cell (col, row) of the m × n grid, by a permutation of the
-    /// pixel's samples over the cells; within it, the fine column is a permutation of the rows,
-    /// the same for every column, and the fine row one of the columns, the same for every row
-    /// ("correlated"), so that the pixel's points fall one to each fine column and fine row;
-    /// then jitter, from PCG (Mitsuba's too), which is cheaper than Kensler's hash of the index.
-    #[inline]
+    /// Kensler's `cmj` (`Grid::fine_cells`), then jitter, from PCG (Mitsuba's too), which is
+    /// cheaper than Kensler's hash of the index.
+    #[inline(always)]
     fn multijitter(&mut self, keys: Keys) -> Vec2 {
-        let (m, n) = (self.columns.len, self.rows.len);
-        let [cell_rotation, row_rotation] = keys.rotations();
-        let cell = self.cells.kensler_permute(self.in_grid, keys.shuffle(), cell_rotation);
-        let (col, row) = (cell & (m - 1), cell >> self.log2_m);
-        let fine_x = self.rows.fine_permute(row, keys.sx(), row_rotation);
-        // m is a power of two, whose permutation takes no rotation.
-        let fine_y = self.columns.fine_permute(col, keys.sy(), 0);
-        let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());
-        // (col + (fine_x + jx) / n) / m, and likewise y, over the m·n fine columns and rows.
-        let x = ((col * n + fine_x) as f32 + jx) * self.inv_cells;
-        let y = ((row * m + fine_y) as f32 + jy) * self.inv_cells;
-        Vec2::new(x.min(ONE_MINUS_EPSILON), y.min(ONE_MINUS_EPSILON))
+        let [fine] = self.grid.fine_cells([keys]);
+        let mut rng = [self.rng];
+        let [jitter] = Pcg::next_f32_pairs(&mut rng);
+        self.rng = rng[0];
+        self.grid.jitter(fine, jitter)
+    }
+
+    /// `get2` of the samplers `samplers[i]` for each i in `which`, in order, into `out`
+    /// (cleared first), for samplers of one sample index and count at one dimension: a
+    /// wave's (`crate::wave`), whose paths are one sample of many pixels and draw in step.
+    /// The numbers are `get2`'s; but `LANES` samplers at a time take their hashes and their
+    /// PCG steps together, one a lane, which each instruction set's copy of the render loop
+    /// (`isa`) compiles to its vectors.
+    #[inline(always)]
+    pub(crate) fn get2_each(samplers: &mut [Sampler], which: &[u32], out: &mut Vec<Vec2>) {
+        out.clear();
+        let Some(&first) = which.first() else { return };
+        let first = &samplers[first as usize];
+        let (kind, dimension, grid) = (first.kind, first.dimension, first.grid);
+        debug_assert!(which.iter().all(|&i| {
+            let s = &samplers[i as usize];
+            (s.kind, s.dimension, s.grid) == (kind, dimension, grid)
+        }));
+        let stratified = kind != SamplerKind::Independent && dimension < STRATIFIED_DIMENSIONS;
+        if stratified && kind == SamplerKind::Sobol {
+            for &i in which {
+                out.push(samplers[i as usize].get2());
+            }
+            return;
+        }
+        let mut chunks = which.chunks_exact(LANES);
+        for chunk in &mut chunks {
+            let mut rngs = [Pcg { state: 0 }; LANES];
+            for (rng, &i) in rngs.iter_mut().zip(chunk) {
+                *rng = samplers[i as usize].rng;
+            }
+            let jitter = Pcg::next_f32_pairs(&mut rngs);
+            if stratified {
+                let mut keys = [Keys(0); LANES];
+                for (key, &i) in keys.iter_mut().zip(chunk) {
+                    *key = Keys::of(samplers[i as usize].pixel_hash, dimension);
+                }
+                let fine = grid.fine_cells(keys);
+                for l in 0..LANES {
+                    out.push(grid.jitter(fine[l], jitter[l]));
+                }
+            } else {
+                out.extend_from_slice(&jitter.map(|[x, y]| Vec2::new(x, y)));
+            }
+            for (rng, &i) in rngs.into_iter().zip(chunk) {
+                let sampler = &mut samplers[i as usize];
+                sampler.rng = rng;
+                sampler.dimension += 1;
+            }
+        }
+        for &i in chunks.remainder() {
+            out.push(samplers[i as usize].get2());
+        }
     }
 
     /// The sample index, Owen-scrambled as a fraction: a permutation within every aligned
@@ -204,9 +256,99 @@ impl Sampler {
     /// The next dimension's keys.
     #[inline]
     fn next_keys(&mut self) -> Keys {
-        let h = splitmix64(self.pixel_hash ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let keys = Keys::of(self.pixel_hash, self.dimension);
         self.dimension += 1;
-        Keys(h)
+        keys
+    }
+}
+
+impl Grid {
+    /// Kensler's `cmj` for `L` samples of this grid's index, each with its pixel's keys for
+    /// the dimension, one a lane: each sample's cell (col, row) of the m × n grid, by a
+    /// permutation of the pixel's samples over the cells; within it, the fine column is a
+    /// permutation of the rows, the same for every column, and the fine row one of the
+    /// columns, the same for every row ("correlated"), so that the pixel's points fall one to
+    /// each fine column and fine row. The point's cell of the m·n × m·n fine grid.
+    #[inline(always)]
+    fn fine_cells<const L: usize>(&self, keys: [Keys; L]) -> [[u32; 2]; L] {
+        let (m, n) = (self.columns.len, self.rows.len);
+        let (mut shuffle, mut sx, mut sy) = ([0; L], [0; L], [0; L]);
+        let (mut cell_rotation, mut row_rotation) = ([0; L], [0; L]);
+        for l in 0..L {
+            (shuffle[l], sx[l], sy[l]) = (keys[l].shuffle(), keys[l].sx(), keys[l].sy());
+            [cell_rotation[l], row_rotation[l]] = keys[l].rotations();
+        }
+        let cell = self.cells.kensler_permute([self.in_grid; L], shuffle, cell_rotation);
+        let (mut col, mut row) = ([0; L], [0; L]);
+        for l in 0..L {
+            (col[l], row[l]) = (cell[l] & (m - 1), cell[l] >> self.log2_m);
+        }
+        let fine_x = self.rows.fine_permute(row, sx, row_rotation);
+        // m is a power of two, whose permutation takes no rotation.
+        let fine_y = self.columns.fine_permute(col, sy, [0; L]);
+        let mut fine = [[0; 2]; L];
+        for l in 0..L {
+            // (col + fine_x / n) / m, and likewise y, over the m·n fine columns and rows.
+            fine[l] = [col[l] * n + fine_x[l], row[l] * m + fine_y[l]];
+        }
+        fine
+    }
+
+    /// The point `jitter` places within cell `fine` of the fine grid.
+    #[inline(always)]
+    fn jitter(&self, [fx, fy]: [u32; 2], [jx, jy]: [f32; 2]) -> Vec2 {
+        let x = (fx as f32 + jx) * self.inv_cells;
+        let y = (fy as f32 + jy) * self.inv_cells;
+        Vec2::new(x.min(ONE_MINUS_EPSILON), y.min(ONE_MINUS_EPSILON))
+    }
+}
+
+/// PCG32 (O'Neill's XSH RR output of a 64-bit LCG), number for number rand_pcg's `Pcg32`
+/// with rand's f32 from its top 24 bits (`tests::pcg_draws_rand_pcgs_numbers`). Written out
+/// so that a batch of samplers steps their states one a lane (`Sampler::get2_each`):
+/// rand_pcg keeps its state private.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Pcg {
+    state: u64,
+}
+
+impl Pcg {
+    const MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+    /// rand_pcg's `Pcg32::new(_, 0x0a02_bdbf_7bb3_c0a7)`'s stream, shifted and made odd.
+    const INCREMENT: u64 = (0x0a02_bdbf_7bb3_c0a7 << 1) | 1;
+
+    /// As `Pcg32::new(state, 0x0a02_bdbf_7bb3_c0a7)`: the state moved on by the increment,
+    /// then one step.
+    #[inline(always)]
+    fn new(state: u64) -> Self {
+        Pcg { state: state.wrapping_add(Self::INCREMENT).wrapping_mul(Self::MULTIPLIER).wrapping_add(Self::INCREMENT) }
+    }
+
+    #[inline(always)]
+    fn next_u32(&mut self) -> u32 {
+        let state = self.state;
+        self.state = state.wrapping_mul(Self::MULTIPLIER).wrapping_add(Self::INCREMENT);
+        let xsh = (((state >> 18) ^ state) >> 27) as u32;
+        xsh.rotate_right((state >> 59) as u32)
+    }
+
+    /// A number in [0, 1) from the top 24 bits of the next.
+    #[inline(always)]
+    fn next_f32(&mut self) -> f32 {
+        (1.0 / (1u32 << 24) as f32) * (self.next_u32() >> 8) as f32
+    }
+
+    /// Two numbers of each of `L` generators, one a lane.
+    #[inline(always)]
+    fn next_f32_pairs<const L: usize>(rngs: &mut [Pcg; L]) -> [[f32; 2]; L] {
+        let mut out = [[0.0; 2]; L];
+        for l in 0..L {
+            out[l][0] = rngs[l].next_f32();
+        }
+        for l in 0..L {
+            out[l][1] = rngs[l].next_f32();
+        }
+        out
     }
 }
 
@@ -215,15 +357,24 @@ impl Sampler {
 struct Keys(u64);
 
 impl Keys {
+    /// The keys of `dimension` of the pixel whose hash is `pixel_hash`.
+    #[inline(always)]
+    fn of(pixel_hash: u64, dimension: u64) -> Self {
+        Keys(splitmix64(pixel_hash ^ dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+    }
+
     /// The sample index's shuffle (Sobol) or the cells' and strata's permutation (multijitter).
+    #[inline(always)]
     fn shuffle(self) -> u32 {
         self.0 as u32
     }
     /// The x scramble (Sobol) or the fine columns' permutation (multijitter).
+    #[inline(always)]
     fn sx(self) -> u32 {
         (self.0 >> 32) as u32
     }
     /// The y scramble, or the fine rows' permutation.
+    #[inline(always)]
     fn sy(self) -> u32 {
         (self.0.wrapping_mul(0xd6e8_feb8_6659_fd93) >> 32) as u32
     }
@@ -233,6 +384,7 @@ impl Keys {
     /// (i + seed) mod len and an earlier Lemire reduction of the seed's top bits were, it left
     /// some cells more often empty than others: 9 spp, 9 samples over 10 cells, put 1.5 % too
     /// few in one row of cells (tests/sampler.rs).
+    #[inline(always)]
     fn rotations(self) -> [u32; 2] {
         let g = splitmix64(self.0);
         [g as u32, (g >> 32) as u32]
@@ -242,7 +394,7 @@ impl Keys {
 /// A length the hashed permutations below take, with what they need of it worked out once a
 /// sample instead of at every call: the mask of its bits and, for a power of two, half their
 /// number.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Domain {
     len: u32,
     mask: u32,
@@ -262,33 +414,47 @@ impl Domain {
 
     /// Kensler's hashed permutation of 0..len, keyed by `seed`: a bijection on the next power
     /// of two, repeated (cycle walking) until the value falls below len, then rotated by a
-    /// number in 0..len drawn from `rotation`, which must be independent of `seed`.
-    #[inline]
-    fn kensler_permute(&self, mut i: u32, seed: u32, rotation: u32) -> u32 {
+    /// number in 0..len drawn from `rotation`, which must be independent of `seed`. For `L`
+    /// indices and keys at once, one a lane: a lane that has fallen below len keeps its
+    /// value while the others walk on.
+    #[inline(always)]
+    fn kensler_permute<const L: usize>(&self, mut i: [u32; L], seed: [u32; L], rotation: [u32; L]) -> [u32; L] {
         let (len, w) = (self.len, self.mask);
+        let mut out = [0; L];
+        let mut done = [false; L];
         loop {
-            i ^= seed;
-            i = i.wrapping_mul(0xe170_893d);
-            i ^= seed >> 16;
-            i ^= (i & w) >> 4;
-            i ^= seed >> 8;
-            i = i.wrapping_mul(0x0929_eb3f);
-            i ^= seed >> 23;
-            i ^= (i & w) >> 1;
-            i = i.wrapping_mul(1 | seed >> 27);
-            i = i.wrapping_mul(0x6935_fa69);
-            i ^= (i & w) >> 11;
-            i = i.wrapping_mul(0x74dc_b303);
-            i ^= (i & w) >> 2;
-            i = i.wrapping_mul(0x9e50_1cc3);
-            i ^= (i & w) >> 2;
-            i = i.wrapping_mul(0xc860_a3df);
-            i &= w;
-            i ^= i >> 5;
-            if i < len {
+            let mut all = true;
+            for l in 0..L {
+                let (mut v, seed) = (i[l], seed[l]);
+                v ^= seed;
+                v = v.wrapping_mul(0xe170_893d);
+                v ^= seed >> 16;
+                v ^= (v & w) >> 4;
+                v ^= seed >> 8;
+                v = v.wrapping_mul(0x0929_eb3f);
+                v ^= seed >> 23;
+                v ^= (v & w) >> 1;
+                v = v.wrapping_mul(1 | seed >> 27);
+                v = v.wrapping_mul(0x6935_fa69);
+                v ^= (v & w) >> 11;
+                v = v.wrapping_mul(0x74dc_b303);
+                v ^= (v & w) >> 2;
+                v = v.wrapping_mul(0x9e50_1cc3);
+                v ^= (v & w) >> 2;
+                v = v.wrapping_mul(0xc860_a3df);
+                v &= w;
+                v ^= v >> 5;
+                i[l] = v;
                 // The rotation by a multiply and shift (Lemire's reduction): no division.
-                let r = ((rotation as u64 * len as u64) >> 32) as u32;
-                return if i + r >= len { i + r - len } else { i + r };
+                let r = ((rotation[l] as u64 * len as u64) >> 32) as u32;
+                let rotated = if v + r >= len { v + r - len } else { v + r };
+                let fits = v < len;
+                out[l] = if fits && !done[l] { rotated } else { out[l] };
+                done[l] |= fits;
+                all &= done[l];
+            }
+            if all {
+                return out;
             }
         }
     }
@@ -301,22 +467,28 @@ impl Domain {
     /// (docs/steps.md, by `bash bench/peers/run.sh --equal-error`). The
     /// cells' shuffle keeps Kensler's hash: it pairs one dimension pair's points with
     /// another's, and a cheaper hash there lowered one bench scene's error and raised
-    /// another's.
-    #[inline]
-    fn fine_permute(&self, i: u32, seed: u32, rotation: u32) -> u32 {
+    /// another's. One a lane, as `kensler_permute`.
+    #[inline(always)]
+    fn fine_permute<const L: usize>(&self, i: [u32; L], seed: [u32; L], rotation: [u32; L]) -> [u32; L] {
         if self.half_bits == 0 {
             return self.kensler_permute(i, seed, rotation);
         }
         let w = self.mask;
-        let mut p = (i ^ seed) & w;
-        p = p.wrapping_mul(seed >> 16 | 1) & w;
-        p ^= p >> self.half_bits;
-        p = (p.wrapping_mul(0x2c1b_3c6d) ^ (seed >> 8)) & w;
-        p ^= p >> 1;
-        p.wrapping_mul(0x297a_2d39) & w
+        let mut out = [0; L];
+        for l in 0..L {
+            let seed = seed[l];
+            let mut p = (i[l] ^ seed) & w;
+            p = p.wrapping_mul(seed >> 16 | 1) & w;
+            p ^= p >> self.half_bits;
+            p = (p.wrapping_mul(0x2c1b_3c6d) ^ (seed >> 8)) & w;
+            p ^= p >> 1;
+            out[l] = p.wrapping_mul(0x297a_2d39) & w;
+        }
+        out
     }
 }
 
+#[inline(always)]
 pub(crate) fn splitmix64(mut x: u64) -> u64 {
     x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
     x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -480,7 +652,10 @@ mod tests {
     #[test]
     fn kensler_permute_is_a_permutation() {
         for len in 1..=300u32 {
-            assert_permutes(|i, len, seed| Domain::new(len).kensler_permute(i, seed, seed.rotate_left(13)), len);
+            assert_permutes(
+                |i, len, seed| Domain::new(len).kensler_permute([i], [seed], [seed.rotate_left(13)])[0],
+                len,
+            );
         }
     }
 
@@ -488,7 +663,7 @@ mod tests {
     #[test]
     fn fine_permute_is_a_permutation() {
         for len in (0..=12).map(|k| 1u32 << k).chain([3, 5, 48, 100]) {
-            assert_permutes(|i, len, seed| Domain::new(len).fine_permute(i, seed, seed.rotate_left(13)), len);
+            assert_permutes(|i, len, seed| Domain::new(len).fine_permute([i], [seed], [seed.rotate_left(13)])[0], len);
         }
     }
 
@@ -553,6 +728,44 @@ mod tests {
                 (cross / n as f64 - 0.25).abs() < 5.0 * (7.0f64 / 144.0 / n as f64).sqrt(),
                 "{kind:?} {samples}: correlation"
             );
+        }
+    }
+
+    /// `Pcg` draws rand_pcg's `Pcg32` numbers, and rand's f32 of them, from the same seeds.
+    #[test]
+    fn pcg_draws_rand_pcgs_numbers() {
+        use rand::Rng;
+        for seed in [0u64, 1, 0xdead_beef, u64::MAX, splitmix64(42)] {
+            let (mut ours, mut theirs) = (Pcg::new(seed), rand_pcg::Pcg32::new(seed, 0x0a02_bdbf_7bb3_c0a7));
+            for _ in 0..1000 {
+                assert_eq!(ours.next_u32(), theirs.random::<u32>());
+                assert_eq!(ours.next_f32().to_bits(), theirs.random::<f32>().to_bits());
+            }
+        }
+    }
+
+    /// `get2_each` draws what `get2` draws, sampler by sampler, at every dimension (the
+    /// stratified ones and those past them), for every kind, for counts of samplers that do
+    /// and do not fill whole batches of lanes, and for sample counts whose multijitter grid
+    /// is a power of two (64) or is not (9: cycle walking).
+    #[test]
+    fn get2_each_draws_what_get2_draws() {
+        for kind in [SamplerKind::Multijitter, SamplerKind::Sobol, SamplerKind::Independent] {
+            for (spp, k) in [(64u32, 5u64), (9, 7), (1, 0)] {
+                for n in [1usize, 7, 8, 29] {
+                    let make =
+                        || -> Vec<Sampler> { (0..n).map(|p| Sampler::new(kind, 3, 100 + p as u64, k, spp)).collect() };
+                    let (mut each, mut one) = (make(), make());
+                    // Every other sampler, in an order not their own, as a wave's live list.
+                    let which: Vec<u32> = (0..n as u32).rev().step_by(2).collect();
+                    let mut out = Vec::new();
+                    for dimension in 0..12 {
+                        Sampler::get2_each(&mut each, &which, &mut out);
+                        let expected: Vec<Vec2> = which.iter().map(|&i| one[i as usize].get2()).collect();
+                        assert_eq!(out, expected, "{kind:?} spp {spp} n {n} dimension {dimension}");
+                    }
+                }
+            }
         }
     }
 }

@@ -6,9 +6,10 @@
 
 use crate::accel::Intersection;
 use crate::film::{AovSums, PixelSums, Tile};
-use crate::integrator::{CameraPath, Path, Shadow, Tracer, camera_path};
+use crate::integrator::{CameraPath, Numbers, Path, Shadow, Tracer, camera_path};
 use crate::sampler::Sampler;
 use crate::scene::Scene;
+use glam::Vec2;
 
 /// The buffers of a tile's paths, kept from one wave to the next so that a wave allocates
 /// nothing once they have grown to a tile's size.
@@ -23,6 +24,10 @@ pub struct Wave {
     hits: Vec<Option<Intersection>>,
     /// Shadow rays asked for in this round, with the path that asked.
     shadows: Vec<(u32, Shadow)>,
+    /// Each live path's numbers for this round's interaction, by kind (`Numbers`).
+    light: Vec<Vec2>,
+    brdf: Vec<Vec2>,
+    roulette: Vec<f32>,
 }
 
 impl Wave {
@@ -50,6 +55,12 @@ impl Wave {
         self.hits.reserve(n);
         self.shadows.clear();
         self.shadows.reserve(n);
+        for list in [&mut self.light, &mut self.brdf] {
+            list.clear();
+            list.reserve(n);
+        }
+        self.roulette.clear();
+        self.roulette.reserve(n);
         for i in 0..n as u32 {
             self.live.push(i);
         }
@@ -65,12 +76,33 @@ impl Wave {
                 let p = &self.paths[i as usize];
                 self.hits.push(tracer.intersect(p.o, p.d, f32::INFINITY));
             }
+            // The interactions' numbers, kind by kind in the order each path draws them.
+            let drawn = Numbers::drawn_at(&scene.settings, depth);
+            let roulette = Numbers::roulette_at(&scene.settings, depth);
+            if drawn {
+                Sampler::get2_each(&mut self.samplers, &self.live, &mut self.light);
+                Sampler::get2_each(&mut self.samplers, &self.live, &mut self.brdf);
+            }
+            self.roulette.clear();
+            if roulette {
+                for &i in &self.live {
+                    self.roulette.push(self.samplers[i as usize].get1());
+                }
+            }
             // Interactions.
             self.shadows.clear();
             self.next.clear();
-            for (&i, &isect) in self.live.iter().zip(&self.hits) {
-                let (path, sampler) = (&mut self.paths[i as usize], &mut self.samplers[i as usize]);
-                let step = path.interact(scene, isect, depth, sampler);
+            for (n, (&i, &isect)) in self.live.iter().zip(&self.hits).enumerate() {
+                let u = if drawn {
+                    Numbers {
+                        light: self.light[n],
+                        brdf: self.brdf[n],
+                        roulette: if roulette { self.roulette[n] } else { 0.0 },
+                    }
+                } else {
+                    Numbers::default()
+                };
+                let step = self.paths[i as usize].interact(scene, isect, depth, u);
                 if let Some(shadow) = step.shadow {
                     self.shadows.push((i, shadow));
                 }

@@ -1,12 +1,12 @@
 //! A render's time split into its tracing and the rest, behind `cargo bench --bench split`.
 
 use crate::accel::Accel;
+use crate::film::Tile;
 use crate::geometry::Ray;
 use crate::integrator::Tracer;
-use crate::film::Tile;
 use crate::render;
-use crate::wave::Wave;
 use crate::scene::Scene;
+use crate::wave::Wave;
 use glam::Vec3;
 use std::time::Instant;
 
