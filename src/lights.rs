@@ -39,6 +39,7 @@ impl AreaLight {
     }
 
     /// A uniformly distributed point on the light.
+    #[inline(always)]
     fn sample_point(&self, u: Vec2) -> Vec3 {
         match self.shape {
             Primitive::Quad { corner, edge1, edge2 } => quad_point([corner, edge1, edge2], u),
@@ -247,6 +248,7 @@ impl Lights {
     }
 
     /// The density with which `sample` picks the environment and direction `d`.
+    #[inline(always)]
     pub fn pdf_environment(&self, d: Vec3) -> f32 {
         match (&self.pick, &self.environment) {
             (Some(pick), Some(Environment::Map(m))) => pick.discrete_pdf(pick.len() - 1) * m.pdf(d),

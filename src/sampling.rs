@@ -8,6 +8,7 @@ pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// Shirley–Chiu concentric map from [0,1)² to the unit disk: area-preserving and
 /// continuous, so stratified inputs stay stratified.
+#[inline(always)]
 pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
     let o = 2.0 * u - Vec2::ONE;
     if o == Vec2::ZERO {
@@ -27,7 +28,7 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
 /// sin a and cos a for |a| ≤ π/4, by the minimax polynomials of Cephes' `sinf` and `cosf`
 /// (Moshier; within about an ulp there), inline where libm's `sincosf` reduces any argument
 /// and is a call: that call was 1.8 % of a bunny render's time (docs/steps.md).
-#[inline]
+#[inline(always)]
 fn sin_cos_quarter(a: f32) -> (f32, f32) {
     let z = a * a;
     let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * a + a;
@@ -36,6 +37,7 @@ fn sin_cos_quarter(a: f32) -> (f32, f32) {
 }
 
 /// Cosine-weighted direction about +z (Malley's method); density `cosine_hemisphere_pdf`.
+#[inline(always)]
 pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
     let d = sample_concentric_disk(u);
     let z = (1.0 - d.length_squared()).max(0.0).sqrt();

@@ -242,6 +242,7 @@ impl Accel {
     }
 
     /// The group of the primitive an intersection found.
+    #[inline(always)]
     pub fn group(&self, isect: &Intersection) -> u32 {
         match isect.slot {
             Slot::Triangle { packet, lane } => self.triangles.group(packet, lane),

@@ -186,6 +186,7 @@ impl AshikhminShirley {
 
     /// Draws a half vector with density p_h (eqs. 9, 10), over the whole hemisphere by
     /// mirroring the first-quadrant map into the other three quarters of `u.x`.
+    #[inline(always)]
     pub fn sample_half_vector(&self, u: Vec2) -> Vec3 {
         let (cos_phi, sin_phi) = self.sample_azimuth(u.x);
         let e = self.nu * cos_phi * cos_phi + self.nv * sin_phi * sin_phi;
@@ -269,6 +270,7 @@ impl AshikhminShirley {
     /// - `Lobe`: 1, less `LOBE_DEFENSIVE_SHARE` where there is a diffuse term.
     ///
     /// RGB values are summed.
+    #[inline(always)]
     pub fn lobe_probability(&self, cos_o: f32) -> f32 {
         let specular_share = |falloff: f32, diffuse_weight: f32| {
             let specular = schlick_fresnel(self.rs, 1.0 - cos_o).element_sum();
@@ -290,6 +292,7 @@ impl AshikhminShirley {
         }
     }
 
+    #[inline(always)]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> BrdfEval {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return BrdfEval::ZERO;
@@ -298,6 +301,7 @@ impl AshikhminShirley {
     }
 
     /// `eval` with the half vector given, for wo, wi above the surface.
+    #[inline(always)]
     fn eval_half(&self, wo: Vec3, wi: Vec3, hv: HalfVector) -> BrdfEval {
         let lobe_pdf = self.lobe_pdf_at(hv.h, hv.k_dot_h);
         // rho_s = F p(k2) / max(n·k1, n·k2): eq. 2 with eq. 8 factored out.
@@ -321,6 +325,7 @@ impl AshikhminShirley {
     /// number for both: with a number of its own for the pick, each strategy got a random
     /// subset of a pixel's stratified points, no longer stratified (figure 3's dielectric: 1.5–1.7×
     /// the error at 64 spp, docs/accuracy.md).
+    #[inline(always)]
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BrdfSample> {
         if wo.z <= 0.0 {
             return None;

@@ -23,6 +23,7 @@ impl Lambert {
         self.eval(wo, wi).f
     }
 
+    #[inline(always)]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> BrdfEval {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return BrdfEval::ZERO;

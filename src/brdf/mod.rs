@@ -173,6 +173,8 @@ impl Material {
     }
 
     /// `f` and `pdf` at once.
+    // Inlined into the path loop (integrator.rs says why), as `sample` is.
+    #[inline(always)]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> BrdfEval {
         match self {
             Material::AshikhminShirley(m) => m.eval(wo, wi),
