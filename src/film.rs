@@ -22,9 +22,34 @@ pub struct ExactSum(pub i128);
 impl ExactSum {
     const ONE: f64 = 18_446_744_073_709_551_616.0; // 2^64
 
-    /// `x` on the grid (NaN is 0; Rust's float-to-int cast saturates).
+    /// `x` on the grid: `(x · 2^64) as i128` (NaN is 0; the cast saturates), from `x`'s bits.
+    /// The cast is a call into compiler-builtins (`__fixdfti`, ~33 instructions, out of line
+    /// and so baseline code under every render loop's instruction set); six a sample were 2–4 %
+    /// of a render's instructions. `tests::exact_sums_convert_as_the_cast_does` checks the two
+    /// agree.
+    #[inline(always)]
     pub fn of(x: f64) -> Self {
-        Self((x * Self::ONE) as i128)
+        let bits = x.to_bits();
+        let biased = (bits >> 52 & 0x7ff) as i32;
+        let fraction = bits & ((1 << 52) - 1);
+        if x.is_nan() {
+            return Self(0);
+        }
+        // |x| · 2^64 = mantissa · 2^shift, the mantissa's implicit bit set for normal numbers.
+        let mantissa = fraction | if biased != 0 { 1 << 52 } else { 0 };
+        let shift = biased.max(1) - (1075 - 64);
+        let magnitude = if shift >= 75 {
+            // At least 2^127 (±∞ included): the cast saturates.
+            return Self(if x > 0.0 { i128::MAX } else { i128::MIN });
+        } else if shift >= 0 {
+            (mantissa as i128) << shift
+        } else if shift > -64 {
+            // Truncated toward zero, as the cast is.
+            (mantissa >> -shift) as i128
+        } else {
+            0
+        };
+        Self(if bits >> 63 != 0 { -magnitude } else { magnitude })
     }
 
     pub fn value(self) -> f64 {
@@ -330,6 +355,49 @@ pub fn parse_samples(s: &str) -> Result<std::ops::Range<u32>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `ExactSum::of` is `(x · 2^64) as i128` on every kind of f64: random bit patterns
+    /// (every exponent, both signs, NaNs), the values a render sums, and the edges (zero,
+    /// subnormals, where the value first exceeds the grid or reaches saturation, ±∞).
+    #[test]
+    fn exact_sums_convert_as_the_cast_does() {
+        let cast = |x: f64| (x * ExactSum::ONE) as i128;
+        let mut state = 0x1234_5678_9abc_def0u64;
+        let mut next = || {
+            state = crate::sampler::splitmix64(state);
+            state
+        };
+        let mut values = vec![
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            2f64.powi(-64),
+            2f64.powi(-65),
+            -2f64.powi(-64),
+            2f64.powi(-11) * 3.0,
+            2f64.powi(63),
+            2f64.powi(63) * (1.0 - f64::EPSILON),
+            -2f64.powi(63),
+            -2f64.powi(63) * (1.0 + f64::EPSILON),
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        for _ in 0..200_000 {
+            values.push(f64::from_bits(next()));
+            // The render's range: f32 radiance, its square, AOVs.
+            let v = f32::from_bits(next() as u32 & 0x7fff_ffff) as f64;
+            values.extend([v, v * v, -v]);
+        }
+        for x in values {
+            assert_eq!(ExactSum::of(x).0, cast(x), "{x:e} ({:#x})", x.to_bits());
+        }
+    }
 
     /// `--samples` and a part's `lobe.part` attribute read ranges by this one parser.
     #[test]
