@@ -79,6 +79,35 @@ impl Isa {
         Ok(self)
     }
 
+    /// `f`, compiled for this path (which the CPU must have: `available`): `f` is inlined into
+    /// one function per path that carries the path's target features, and so is all that `f`
+    /// inlines. `lobe bench`'s ray batches trace through it, as a render's rays are traced.
+    /// The render loop (`render::render_tile`) has the same three functions written out with
+    /// its arguments: through a closure it took 2.5–3 % more instructions (callgrind, the
+    /// Cornell box and the bunny).
+    #[inline(always)]
+    pub fn run<R>(self, f: impl FnOnce() -> R) -> R {
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+            fn avx2<R>(f: impl FnOnce() -> R) -> R {
+                f()
+            }
+            #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,avx512f,avx512vl,avx512bw,avx512dq,avx512cd")]
+            fn avx512<R>(f: impl FnOnce() -> R) -> R {
+                f()
+            }
+            debug_assert!(self.available());
+            // SAFETY: callers only pick a path that `available` found on this CPU.
+            match self {
+                Isa::Avx512 => return unsafe { avx512(f) },
+                Isa::Avx2 => return unsafe { avx2(f) },
+                Isa::Sse2 => {}
+            }
+        }
+        f()
+    }
+
     /// `LOBE_ISA`'s path when it is set, else the widest.
     pub fn from_env() -> Result<Isa> {
         match std::env::var("LOBE_ISA") {

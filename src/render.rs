@@ -130,7 +130,8 @@ pub(crate) fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
 }
 
 /// Renders `samples` of every pixel of `tile` into its sums, which it clears first, with the
-/// render loop compiled for `isa` (which the CPU must have: `Isa::available`).
+/// render loop compiled for `isa` (which the CPU must have: `Isa::available`); `Isa::run`
+/// says why its dispatch is written out here.
 fn render_tile(isa: Isa, scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
     #[cfg(target_arch = "x86_64")]
     {

@@ -33,10 +33,14 @@ impl Triangle4 {
     }
 
     /// Vertex `k` of the four lanes, axis by axis. (Written lane by lane: gathering with
-    /// `array::map` compiled to code that cost the bunny 20 % of its ray rate.)
+    /// `array::map` compiled to code that cost the bunny 20 % of its ray rate, and with
+    /// `array::from_fn`, whose closure LLVM left out of line in some callers, 11 % more
+    /// instructions on the closed room's rays.)
     #[inline(always)]
     fn gather(&self, positions: &[Vec3], k: usize) -> [Vec4; 3] {
-        let p: [Vec3; 4] = std::array::from_fn(|lane| positions[self.index[k][lane] as usize]);
+        let i = self.index[k];
+        let p =
+            [positions[i[0] as usize], positions[i[1] as usize], positions[i[2] as usize], positions[i[3] as usize]];
         [
             Vec4::new(p[0].x, p[1].x, p[2].x, p[3].x),
             Vec4::new(p[0].y, p[1].y, p[2].y, p[3].y),

@@ -4,6 +4,7 @@
 
 use crate::accel::{Accel, Vertices};
 use crate::geometry::{Primitive, Ray, bounds_of};
+use crate::isa::Isa;
 use crate::render::{self, Options};
 use crate::sampler::{Sampler, SamplerKind};
 use crate::sampling::sample_cosine_hemisphere;
@@ -85,9 +86,10 @@ pub struct RayRate {
     pub mrays_per_second: f64,
 }
 
-/// Traces `rays` for the closest hit (or, with `shadow`, any hit) on `threads` threads; the
-/// best of `repeats` runs.
+/// Traces `rays` for the closest hit (or, with `shadow`, any hit) on `threads` threads, with
+/// the instruction set a render would take (`Isa::from_env`); the best of `repeats` runs.
 pub fn trace_rays(accel: &Accel, rays: &[Ray], shadow: bool, threads: usize, repeats: u32) -> Result<RayRate> {
+    let isa = Isa::from_env()?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let mut best = f64::INFINITY;
     let mut hits = 0;
@@ -99,16 +101,24 @@ pub fn trace_rays(accel: &Accel, rays: &[Ray], shadow: bool, threads: usize, rep
             rays.par_chunks(4096)
                 .with_max_len(1)
                 .map(|chunk| {
-                    chunk
-                        .iter()
-                        .filter(|r| {
-                            if shadow {
-                                accel.occluded(r.o, r.d, r.tmax)
-                            } else {
-                                accel.intersect(r.o, r.d, r.tmax).is_some()
+                    // Compiled for the instruction set a render takes (`Isa::run`), so that the
+                    // rays are traced by the code that traces a render's. A loop, not an
+                    // iterator's filter and count, which LLVM may leave out of line, and so
+                    // compiled for the baseline.
+                    isa.run(
+                        #[inline(always)]
+                        || {
+                            let mut hits = 0;
+                            for r in chunk {
+                                hits += if shadow {
+                                    accel.occluded(r.o, r.d, r.tmax)
+                                } else {
+                                    accel.intersect(r.o, r.d, r.tmax).is_some()
+                                } as usize;
                             }
-                        })
-                        .count()
+                            hits
+                        },
+                    )
                 })
                 .sum()
         });
