@@ -29,7 +29,7 @@ fn main() -> anyhow::Result<()> {
         for (variant, defs) in [("lambert", &[][..]), ("glossy", &GLOSSY[..])] {
             let overrides = Overrides { defines: parse_defines(defs.iter())?, spp: Some(SPP), ..Overrides::default() };
             let scene = Scene::load(&dir.join(file), &overrides)?;
-            let t = tracing_split(&scene, REPEATS);
+            let t = tracing_split(&scene, REPEATS)?;
             let rest = t.render_seconds - t.tracing_seconds;
             println!(
                 "{name:<8} {variant:<8} {:>9} {:>6.0}% {:>9.3} {:>9.3} {:>7.1}% {:>12.1} {:>12.1}",

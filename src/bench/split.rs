@@ -4,9 +4,11 @@ use crate::accel::Accel;
 use crate::film::Tile;
 use crate::geometry::Ray;
 use crate::integrator::Tracer;
+use crate::isa::Isa;
 use crate::render;
 use crate::scene::Scene;
 use crate::wave::Wave;
+use anyhow::Result;
 use glam::Vec3;
 use std::time::Instant;
 
@@ -61,7 +63,9 @@ fn render_samples(scene: &Scene, tracer: &impl Tracer) {
 
 /// Splits a 1-thread render of `scene` into tracing and the rest (`TracingSplit`). The
 /// render and the replay alternate, so that the machine's drift falls on both alike.
-pub fn tracing_split(scene: &Scene, repeats: u32) -> TracingSplit {
+pub fn tracing_split(scene: &Scene, repeats: u32) -> Result<TracingSplit> {
+    // Both halves compiled for the instruction set a render takes, as a render's are.
+    let isa = Isa::from_env()?;
     let log = RayLog { accel: &scene.accel, rays: Default::default() };
     render_samples(scene, &log);
     let rays = log.rays.into_inner();
@@ -73,19 +77,32 @@ pub fn tracing_split(scene: &Scene, repeats: u32) -> TracingSplit {
     let (mut render_seconds, mut tracing_seconds) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats.max(1) {
         render_seconds = render_seconds.min(seconds(&|| {
-            render_samples(scene, &scene.accel);
+            isa.run(
+                #[inline(always)]
+                || render_samples(scene, &scene.accel),
+            )
         }));
         tracing_seconds = tracing_seconds.min(seconds(&|| {
-            for &(r, shadow) in &rays {
-                if shadow {
-                    std::hint::black_box(scene.accel.occluded(r.o, r.d, r.tmax));
-                } else {
-                    std::hint::black_box(scene.accel.intersect(r.o, r.d, r.tmax));
-                }
-            }
+            isa.run(
+                #[inline(always)]
+                || {
+                    for &(r, shadow) in &rays {
+                        if shadow {
+                            std::hint::black_box(scene.accel.occluded(r.o, r.d, r.tmax));
+                        } else {
+                            std::hint::black_box(scene.accel.intersect(r.o, r.d, r.tmax));
+                        }
+                    }
+                },
+            )
         }));
     }
-    TracingSplit { rays: rays.len(), shadow_rays: rays.iter().filter(|r| r.1).count(), render_seconds, tracing_seconds }
+    Ok(TracingSplit {
+        rays: rays.len(),
+        shadow_rays: rays.iter().filter(|r| r.1).count(),
+        render_seconds,
+        tracing_seconds,
+    })
 }
 
 #[cfg(test)]
@@ -104,7 +121,7 @@ mod tests {
         let scene =
             Scene::load(&path, &Overrides { width: Some(16), height: Some(16), spp: Some(2), ..Overrides::default() })
                 .unwrap();
-        let split = tracing_split(&scene, 1);
+        let split = tracing_split(&scene, 1).unwrap();
         let rendered = render::render(&scene, Options { threads: Some(1), ..Options::default() }, &|_| {}).unwrap();
         assert_eq!(split.rays as u64, rendered.film.rays);
         // A shadow ray for a little over half the hits (36 % of the rays at 512², 4 spp): the
