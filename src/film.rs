@@ -29,15 +29,14 @@ impl ExactSum {
     /// agree.
     #[inline(always)]
     pub fn of(x: f64) -> Self {
-        let bits = x.to_bits();
-        let biased = (bits >> 52 & 0x7ff) as i32;
-        let fraction = bits & ((1 << 52) - 1);
         if x.is_nan() {
             return Self(0);
         }
-        // |x| · 2^64 = mantissa · 2^shift, the mantissa's implicit bit set for normal numbers.
-        let mantissa = fraction | if biased != 0 { 1 << 52 } else { 0 };
-        let shift = biased.max(1) - (1075 - 64);
+        let bits = x.to_bits();
+        // |x| · 2^64 = mantissa · 2^shift for a normal x; a subnormal one, whose shift is far
+        // below −64 either way, is 0 on the grid.
+        let mantissa = bits & ((1 << 52) - 1) | 1 << 52;
+        let shift = (bits >> 52 & 0x7ff) as i32 - (1075 - 64);
         let magnitude = if shift >= 75 {
             // At least 2^127 (±∞ included): the cast saturates.
             return Self(if x > 0.0 { i128::MAX } else { i128::MIN });

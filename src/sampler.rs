@@ -187,9 +187,7 @@ impl Sampler {
     #[inline(always)]
     fn multijitter(&mut self, keys: Keys) -> Vec2 {
         let [fine] = self.grid.fine_cells([keys]);
-        let mut rng = [self.rng];
-        let [jitter] = Pcg::next_f32_pairs(&mut rng);
-        self.rng = rng[0];
+        let jitter = [self.rng.next_f32(), self.rng.next_f32()];
         self.grid.jitter(fine, jitter)
     }
 

@@ -36,11 +36,9 @@ impl Wave {
     #[inline(always)]
     pub fn render(&mut self, scene: &Scene, tracer: &impl Tracer, tile: &mut Tile, k: u32) {
         // Sized for the tile once, where growing them push by push cost 1.8 % of a bunny render.
-        let pixels = (tile.width * tile.height) as usize;
-        self.paths.clear();
-        self.paths.reserve(pixels);
-        self.samplers.clear();
-        self.samplers.reserve(pixels);
+        let n = (tile.width * tile.height) as usize;
+        reset(&mut self.paths, n);
+        reset(&mut self.samplers, n);
         for y in tile.y0..tile.y0 + tile.height {
             for x in tile.x0..tile.x0 + tile.width {
                 let CameraPath { path, sampler } = camera_path(scene, x, y, k);
@@ -50,21 +48,13 @@ impl Wave {
         }
         // Each round's lists hold at most one entry a path: sized once, so that a later wave
         // with more of its paths alive at some round does not grow them.
-        let n = self.paths.len();
-        for list in [&mut self.live, &mut self.next] {
-            list.clear();
-            list.reserve(n);
-        }
-        self.hits.clear();
-        self.hits.reserve(n);
-        self.shadows.clear();
-        self.shadows.reserve(n);
-        for list in [&mut self.light, &mut self.brdf] {
-            list.clear();
-            list.reserve(n);
-        }
-        self.roulette.clear();
-        self.roulette.reserve(n);
+        reset(&mut self.live, n);
+        reset(&mut self.next, n);
+        reset(&mut self.hits, n);
+        reset(&mut self.shadows, n);
+        reset(&mut self.light, n);
+        reset(&mut self.brdf, n);
+        reset(&mut self.roulette, n);
         for i in 0..n as u32 {
             self.live.push(i);
         }
@@ -135,4 +125,11 @@ impl Wave {
             }
         }
     }
+}
+
+/// Empties `list` and makes room for `n` entries (allocating only while it is smaller).
+#[inline(always)]
+fn reset<T>(list: &mut Vec<T>, n: usize) {
+    list.clear();
+    list.reserve(n);
 }
