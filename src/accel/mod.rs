@@ -22,8 +22,9 @@ mod triangle4;
 
 use crate::geometry::{self, Hit, Primitive};
 use bvh4::{BoxRay, Bvh4, Leaf, leaf_code, leaf_range};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::ploc::PlocBuilder;
@@ -94,15 +95,30 @@ enum Slot {
     Analytic(u32),
 }
 
+/// obvhs's PLOC build and reinsertion over `primitives`, one primitive a leaf.
+///
+/// PLOC orders the primitives along a Morton curve over a box that obvhs would stretch to the
+/// unit cube axis by axis. Here the box is a cube (the primitives' bounds, grown to their
+/// longest side), so that the curve's cells keep their shape: on a bunny standing on a ground
+/// 10× its width, the stretched curve's cells were ten times finer in height than across, and
+/// the bunny's tree took 24 % more packets and 34 % more nodes than without the ground.
 fn build_bvh2(primitives: &[Primitive]) -> Bvh2 {
+    use obvhs::Boundable;
+    use obvhs::bvh2::node::Bvh2Node;
     let params = BvhBuildParams::medium_build();
-    let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
-        params.ploc_search_distance,
-        primitives,
-        (0..primitives.len() as u32).collect(),
-        params.sort_precision,
-        params.search_depth_threshold,
-    );
+    let mut builder = PlocBuilder::with_capacity(primitives.len());
+    let mut bvh2 = Bvh2::zeroed(primitives.len());
+    bvh2.reset_for_reuse(primitives.len(), Some((0..primitives.len() as u32).collect()));
+    builder.current_nodes.clear();
+    let mut bounds = Aabb::empty();
+    for (i, p) in primitives.iter().enumerate() {
+        let aabb = p.aabb();
+        bounds = bounds.union(&aabb);
+        builder.current_nodes.push(Bvh2Node::new(aabb, 1, i as u32));
+    }
+    let cube = Aabb::new(bounds.min, bounds.min + Vec3A::splat(bounds.diagonal().max_element()));
+    // The search distance of `medium_build`'s `PlocSearchDistance::Medium`.
+    builder.build_ploc_from_leaves::<14, false>(&mut bvh2, cube, params.sort_precision, params.search_depth_threshold);
     ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
     bvh2
 }
@@ -364,6 +380,22 @@ mod tests {
             assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
             assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
         }
+    }
+
+    /// A ground much wider than a mesh must not coarsen the mesh's tree: the bunny's packets
+    /// and nodes alone (scenes/bench/bunny.toml, whose ground is a quad, in a tree of its
+    /// own) and on a ground of two triangles ten times its width (bunny-ground.toml, one
+    /// packet more) differ by a few. With PLOC's Morton curve stretched to the bounds axis by
+    /// axis they were 1,533 against 1,905 packets and 673 against 901 nodes.
+    #[test]
+    fn a_wide_ground_leaves_the_bunny_s_tree_alone() {
+        let layout = |name: &str| {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench").join(name);
+            crate::scene::Scene::load(&path, &Default::default()).unwrap().accel.layout()
+        };
+        let (alone, grounded) = (layout("bunny.toml"), layout("bunny-ground.toml"));
+        assert!(grounded.packets <= alone.packets + 1 + alone.packets / 50, "{alone:?} against {grounded:?}");
+        assert!(grounded.nodes <= alone.nodes + alone.nodes / 50, "{alone:?} against {grounded:?}");
     }
 
     /// Brute force over `prims`: the nearest t in (0, tmax) and which primitive.
