@@ -1,7 +1,7 @@
 //! lobe: a Monte Carlo path tracer built around the Ashikhmin–Shirley anisotropic Phong BRDF.
 //!
 //! Modules follow the data flow: [`scene`] (files, OBJ/MTL, settings) → [`geometry`] and
-//! [`accel`] (primitives in 4-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using
+//! [`accel`] (primitives in 8-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using
 //! [`brdf`], [`lights`] with [`distribution`], [`sampler`] and [`sampling`]) → [`render`]
 //! (tiles, passes) → [`film`] → [`image`] → [`output`] (EXR, PNG) → [`parts`] (sample ranges
 //! merged, renders resumed).

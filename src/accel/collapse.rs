@@ -1,17 +1,16 @@
-//! Building a 4-wide BVH from obvhs's binary one: subtrees small enough become leaves, every
-//! other node takes the children of its larger children while they fit in four slots.
+//! Building an 8-wide BVH from obvhs's binary one: subtrees small enough become leaves, every
+//! other node takes the children of its larger children while they fit in its slots.
 
-use super::bvh4::{Bvh4, EMPTY, LEAF, Node, leaf_range};
-use glam::Vec4;
+use super::bvh8::{Bvh8, EMPTY, LEAF, Node, QUARTETS, WIDTH, leaf_range};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
 
-impl Bvh4 {
+impl Bvh8 {
     /// Collapses a binary BVH with one primitive per leaf: every subtree of at most
     /// `leaf_size` primitives becomes a leaf (siblings sharing one where they fit and
     /// `merge_area` allows: see `Packet::MERGE_AREA`),
     /// made by `leaf` from the primitive indices; every other node takes the children of its
-    /// larger children while they fit in four slots.
+    /// larger children while they fit in `WIDTH` slots.
     pub(super) fn collapse(
         bvh2: &Bvh2,
         leaf_size: usize,
@@ -66,7 +65,7 @@ impl Bvh4 {
             leaf(&gathered)
         };
         if small_enough(0) {
-            return Bvh4 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0 };
+            return Bvh8 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0 };
         }
         // Small subtrees side by side share a leaf (first fit, largest first) when the union's
         // area is at most `merge_area` times the sum of theirs.
@@ -93,7 +92,7 @@ impl Bvh4 {
         };
         let mut nodes = Vec::with_capacity(nodes2.len() / 3);
         let mut depth_max = 0;
-        // (binary node, its 4-wide node's parent and slot, depth)
+        // (binary node, its wide node's parent and slot, depth)
         let mut todo = vec![(0usize, usize::MAX, 0usize, 1usize)];
         while let Some((i, parent, slot, depth)) = todo.pop() {
             let index = nodes.len();
@@ -103,7 +102,7 @@ impl Bvh4 {
             }
             depth_max = depth_max.max(depth);
             // Open subtrees too big for a leaf, largest area first, while the children still
-            // fit in four slots (skipping those whose opening would not).
+            // fit in the slots (skipping those whose opening would not).
             let (mut big, mut small): (Vec<usize>, Vec<usize>) =
                 children(i).into_iter().partition(|&k| !small_enough(k));
             let mut leaves = pack(&small);
@@ -120,30 +119,22 @@ impl Bvh4 {
                     if small_enough(c) { small2.push(c) } else { big2.push(c) }
                 }
                 let leaves2 = pack(&small2);
-                if big2.len() + leaves2.len() > 4 {
+                if big2.len() + leaves2.len() > WIDTH {
                     tried.push(k);
                     continue;
                 }
                 (big, small, leaves) = (big2, small2, leaves2);
             }
-            let mut node = Node {
-                bounds: [
-                    Vec4::INFINITY,
-                    Vec4::INFINITY,
-                    Vec4::INFINITY,
-                    Vec4::NEG_INFINITY,
-                    Vec4::NEG_INFINITY,
-                    Vec4::NEG_INFINITY,
-                ],
-                child: [EMPTY; 4],
-            };
+            let mut node = Node::empty();
             let groups = big.iter().map(std::slice::from_ref).chain(leaves.iter().map(Vec::as_slice));
             for (slot, group) in groups.enumerate() {
                 for &k in group {
                     let aabb = nodes2[k].aabb();
                     for axis in 0..3 {
-                        node.bounds[axis][slot] = node.bounds[axis][slot].min(aabb.min[axis]);
-                        node.bounds[axis + 3][slot] = node.bounds[axis + 3][slot].max(aabb.max[axis]);
+                        let lower = node.bound_mut(axis, slot);
+                        *lower = lower.min(aabb.min[axis]);
+                        let upper = node.bound_mut(axis + 3, slot);
+                        *upper = upper.max(aabb.max[axis]);
                     }
                 }
                 if slot < big.len() {
@@ -155,12 +146,12 @@ impl Bvh4 {
             // Children still to build link themselves in when they are popped.
             nodes.push(node);
         }
-        Bvh4 { nodes, root: 0, stack_needed: 3 * depth_max + 1 }
+        Bvh8 { nodes, root: 0, stack_needed: (WIDTH - 1) * depth_max + 1 }
     }
 
-    /// The surface area heuristic's cost of a ray that enters the root's box, in tests: one
-    /// per node and one per packet or shape of a leaf, each weighted by the odds that the ray
-    /// enters its box (the box's area over the root's).
+    /// The surface area heuristic's cost of a ray that enters the root's box, in tests of four
+    /// lanes: one per four slots of a node and one per packet or shape of a leaf, each
+    /// weighted by the odds that the ray enters its box (the box's area over the root's).
     pub(super) fn sah_cost(&self) -> f32 {
         if self.root == EMPTY {
             return 0.0;
@@ -173,7 +164,7 @@ impl Bvh4 {
         let root_area = root_box.half_area().max(f32::MIN_POSITIVE);
         let (mut cost, mut todo) = (0.0, vec![(self.root, 1.0f32)]);
         while let Some((i, odds)) = todo.pop() {
-            cost += odds;
+            cost += odds * QUARTETS as f32;
             let node = &self.nodes[i as usize];
             for slot in node.slots() {
                 let odds = (node.child_box(slot).half_area() / root_area).min(1.0);

@@ -1,10 +1,10 @@
-//! The acceleration structure: three 4-wide BVHs, over the triangles and over the quads
+//! The acceleration structure: three 8-wide BVHs, over the triangles and over the quads
 //! (leaves of up to eight triangles or four quads, packed four to a packet of SIMD lanes that
 //! is tested at once) and over the spheres and cylinders (leaves of up to four, tested one by
 //! one; a few quads or triangles whose boxes overlap, as a room's walls do, share one leaf
 //! when the surface area heuristic finds that cheaper). obvhs builds each as a binary BVH
-//! (PLOC plus reinsertion); it is collapsed here into 4-wide nodes whose child boxes are
-//! tested in one SIMD step, with the children visited nearest first. obvhs's own CWBVH was
+//! (PLOC plus reinsertion); it is collapsed here into 8-wide nodes whose child boxes are
+//! tested four at a time in SIMD, with the children visited nearest first. obvhs's own CWBVH was
 //! the first choice and reached 0.26–0.40× Embree's incoherent ray rate (docs/runs/notebook-2026-12-14-to-17.md):
 //! its 8-bit child boxes cost more to decode on a CPU than full-precision ones cost to load.
 //!
@@ -14,14 +14,14 @@
 //! positions the scene hands over (`Vertices`), and a hit reports them, so shading finds
 //! per-vertex data without a per-triangle table of its own.
 
-mod bvh4;
+mod bvh8;
 mod collapse;
 mod packet;
 mod quad4;
 mod triangle4;
 
 use crate::geometry::{self, Hit, Primitive};
-use bvh4::{BoxRay, Bvh4, Leaf, leaf_code, leaf_range};
+use bvh8::{BoxRay, Bvh8, Leaf, leaf_code, leaf_range};
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
@@ -69,7 +69,7 @@ pub struct Accel {
     triangles: Packed<Triangle4>,
     quads: Packed<Quad4>,
     /// Spheres and cylinders, one by one.
-    shapes: Bvh4,
+    shapes: Bvh8,
     analytic: Vec<Primitive>,
     analytic_group: Vec<u32>,
     /// Where the numbers of quads and of `analytic` start.
@@ -130,7 +130,7 @@ pub struct Built {
     pub order: Vec<u32>,
 }
 
-/// How many 4-wide nodes the structure holds, and how many packets of triangles and quads.
+/// How many 8-wide nodes the structure holds, and how many packets of triangles and quads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Layout {
     pub nodes: usize,
@@ -167,7 +167,7 @@ impl Accel {
         let index = of_kind(|p| matches!(p, Primitive::Sphere { .. } | Primitive::Cylinder { .. }));
         let others: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let mut analytic = Vec::with_capacity(others.len());
-        let shapes = Bvh4::collapse(&build_bvh2(&others), SHAPE_LEAF_SIZE, 1.0, |leaf| {
+        let shapes = Bvh8::collapse(&build_bvh2(&others), SHAPE_LEAF_SIZE, 1.0, |leaf| {
             let first = analytic.len();
             analytic.extend(leaf.iter().map(|&i| others[i as usize]));
             order.extend(leaf.iter().map(|&i| index[i as usize]));
@@ -296,7 +296,7 @@ impl Accel {
         self.analytic_from as usize + self.analytic.len()
     }
 
-    /// How many 4-wide nodes and how many packets the structure holds.
+    /// How many 8-wide nodes and how many packets the structure holds.
     pub fn layout(&self) -> Layout {
         let nodes = self.triangles.bvh.nodes.len() + self.quads.bvh.nodes.len() + self.shapes.nodes.len();
         Layout { nodes, packets: self.triangles.packets.len() + self.quads.packets.len() }
@@ -352,7 +352,7 @@ impl Leaf for AnyShape<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::bvh4::{LEAF, STACK};
+    use super::bvh8::{LEAF, STACK};
     use super::*;
 
     #[test]
@@ -380,6 +380,25 @@ mod tests {
             assert!(accel.intersect(Vec3::ZERO, -axis, f32::MAX).is_some(), "{}", -axis);
             assert!(accel.occluded(Vec3::ZERO, -axis, f32::MAX));
         }
+    }
+
+    /// The closed room's six walls (two triangles each) are leaves of the root, beside the
+    /// two boxes inside: under four slots, two walls shared a child whose box was the whole
+    /// room, which every ray from inside entered.
+    #[test]
+    fn a_room_s_walls_are_leaves_of_its_root() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench/cornell-closed.toml");
+        let accel = crate::scene::Scene::load(&path, &Default::default()).unwrap().accel;
+        let bvh = &accel.triangles.bvh;
+        let root = &bvh.nodes[bvh.root as usize];
+        let walls = root
+            .slots()
+            .filter(|&slot| {
+                let flat = root.child_box(slot).diagonal().min_element() < 1e-4;
+                root.child[slot] & LEAF != 0 && flat
+            })
+            .count();
+        assert_eq!(walls, 6, "{root:?}");
     }
 
     /// A ground much wider than a mesh must not coarsen the mesh's tree: the bunny's packets

@@ -1,8 +1,8 @@
 //! Primitives tested four at a time: the `Packet` kinds (`Triangle4`, `Quad4`) and `Packed`,
-//! one kind's packets under its own 4-wide BVH.
+//! one kind's packets under its own 8-wide BVH.
 
 use super::build_bvh2;
-use super::bvh4::{BoxRay, Bvh4, LEAF_MAX, Leaf, leaf_code, leaf_range};
+use super::bvh8::{BoxRay, Bvh8, LEAF_MAX, Leaf, leaf_code, leaf_range};
 use crate::geometry::{self, Primitive};
 use glam::{Vec2, Vec3, Vec4};
 use obvhs::bvh2::Bvh2;
@@ -56,9 +56,9 @@ pub(super) struct PacketHit {
     pub(super) uv: Vec2,
 }
 
-/// One kind of primitive in packets under its own 4-wide BVH.
+/// One kind of primitive in packets under its own 8-wide BVH.
 pub(super) struct Packed<P> {
-    pub(super) bvh: Bvh4,
+    pub(super) bvh: Bvh8,
     pub(super) packets: Vec<P>,
     /// The vertex positions triangle packets index; empty for quads.
     pub(super) positions: Vec<Vec3>,
@@ -83,8 +83,9 @@ impl<P: Packet> Packed<P> {
     ///
     /// A few primitives whose boxes overlap, as the Cornell box's walls do, cost less tested
     /// all at once than through a tree, whose every node a ray from inside enters: they go in
-    /// one leaf when the surface area heuristic says so (`Bvh4::sah_cost`; the Cornell box's 16
-    /// quads: 5.0 tests through the tree against 4 packets, 7 % fewer instructions in a render).
+    /// one leaf when the surface area heuristic says so (`Bvh8::sah_cost`; the Cornell box's 16
+    /// quads: 4.9 tests through the tree against 4 packets; 5.0 under 4-wide nodes, where one
+    /// leaf took 7 % fewer instructions in a render).
     pub(super) fn build(
         primitives: &[Primitive],
         groups: &[u32],
@@ -111,7 +112,7 @@ impl<P: Packet> Packed<P> {
         Packed { positions, ..packed }
     }
 
-    /// `build`'s packing under the 4-wide collapse with `leaf_size` and `merge_area`: the
+    /// `build`'s packing under the 8-wide collapse with `leaf_size` and `merge_area`: the
     /// packets, numbered from `base`, and their primitives' input indices in that order.
     fn pack(
         bvh2: &Bvh2,
@@ -125,7 +126,7 @@ impl<P: Packet> Packed<P> {
         let (mut packets, mut info, mut order) = (Vec::new(), Vec::new(), Vec::new());
         let mut lane_groups = Vec::new();
         let mut leaf_prims = Vec::with_capacity(leaf_size);
-        let bvh = Bvh4::collapse(bvh2, leaf_size, merge_area, |leaf| {
+        let bvh = Bvh8::collapse(bvh2, leaf_size, merge_area, |leaf| {
             leaf_prims.clear();
             leaf_prims.extend_from_slice(leaf);
             leaf_prims.sort_by_key(|&k| group(k));

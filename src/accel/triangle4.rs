@@ -117,7 +117,7 @@ impl Triangle4 {
 /// Triangles merge by the heuristic's criterion, as quads do: a room of a few large triangles
 /// (the closed Cornell box of OBJ walls) had leaves as large as the room, and every ray tested
 /// 7.9 packets of its 12. With the criterion, and no subtree that fails it made one leaf
-/// (`Bvh4::collapse`), the box costs 1,330M instructions against 3,194M and the bunny 327.5M
+/// (`Bvh8::collapse`), the box costs 1,330M instructions against 3,194M and the bunny 327.5M
 /// against 346.7M (callgrind, 128², 4 spp, 1 thread), for more bytes a triangle (the bunny's
 /// 32.6 → 50.0).
 impl Packet for Triangle4 {

@@ -91,7 +91,7 @@ pub struct Report {
     pub build_seconds_1_thread: f64,
     pub build_seconds_all_threads: f64,
     pub memory_bytes: usize,
-    /// 4-wide BVH nodes and primitive packets (four triangles or quads each), behind
+    /// 8-wide BVH nodes and primitive packets (four triangles or quads each), behind
     /// `memory_bytes`.
     pub bvh_nodes: usize,
     pub packets: usize,

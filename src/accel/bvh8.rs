@@ -1,5 +1,5 @@
-//! The 4-wide BVH: nodes of four child boxes tested in one SIMD step, and its traversal,
-//! nearest child first. What a leaf holds is the owner's business (`super::packet`,
+//! The 8-wide BVH: nodes of eight child boxes tested four at a time in SIMD, and its
+//! traversal, nearest child first. What a leaf holds is the owner's business (`super::packet`,
 //! `Accel`'s spheres and cylinders); `collapse` builds it.
 
 use glam::{Vec3, Vec3A, Vec4};
@@ -16,22 +16,32 @@ pub(super) const EMPTY: u32 = u32::MAX;
 /// Traversal keeps this many deferred children on its stack without allocating; a BVH deep
 /// enough to need more (possible only for pathological inputs) traverses with a heap stack.
 pub(super) const STACK: usize = 96;
+/// Children a node holds. Eight, not four: a room's six walls and the boxes inside it fit
+/// under one node, where four slots grouped two walls under a child whose box is the whole
+/// room, which every ray from inside then entered (the closed Cornell box: 1,215.4M → 1,098.7M
+/// instructions, docs/steps.md).
+pub(super) const WIDTH: usize = 8;
+/// A node's children in groups of four, one SIMD test each: glam's `Vec4`, which every
+/// instruction-set path (`crate::isa`) runs as it is. Written over `[f32; 8]`, LLVM made one
+/// 256-bit test under AVX2 for as many instructions and no faster a render.
+pub(super) const QUARTETS: usize = WIDTH / 4;
 
-/// Four child boxes, structure of arrays: `bounds[0..3]` the lower x, y, z and `bounds[3..6]`
-/// the upper, one child per lane; empty slots have lower +∞ and upper −∞ and are never hit.
+/// Eight child boxes, structure of arrays: `bounds[0..3]` the lower x, y, z and `bounds[3..6]`
+/// the upper, one child per lane in groups of four; empty slots have lower +∞ and upper −∞
+/// and are never hit.
 #[derive(Clone, Copy, Debug)]
 #[repr(C)]
 pub(super) struct Node {
-    pub(super) bounds: [Vec4; 6],
-    pub(super) child: [u32; 4],
+    pub(super) bounds: [[Vec4; QUARTETS]; 6],
+    pub(super) child: [u32; WIDTH],
 }
 
-/// A 4-wide BVH; what its leaves hold is the owner's business.
+/// An 8-wide BVH; what its leaves hold is the owner's business.
 #[derive(Debug)]
-pub(super) struct Bvh4 {
+pub(super) struct Bvh8 {
     pub(super) nodes: Vec<Node>,
     pub(super) root: u32,
-    /// Stack entries traversal may need: 3 per level below the root.
+    /// Stack entries traversal may need: `WIDTH - 1` per level below the root.
     pub(super) stack_needed: usize,
 }
 
@@ -65,34 +75,54 @@ const FAR_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32
 impl Node {
     /// The slots that hold a child.
     pub(super) fn slots(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..4).filter(|&slot| self.child[slot] != EMPTY)
+        (0..WIDTH).filter(|&slot| self.child[slot] != EMPTY)
+    }
+
+    /// A node with every slot empty.
+    pub(super) fn empty() -> Self {
+        let (lower, upper) = ([Vec4::INFINITY; QUARTETS], [Vec4::NEG_INFINITY; QUARTETS]);
+        Node { bounds: [lower, lower, lower, upper, upper, upper], child: [EMPTY; WIDTH] }
+    }
+
+    /// Bound `k` (`bounds`' order) of slot `slot`.
+    pub(super) fn bound(&self, k: usize, slot: usize) -> f32 {
+        self.bounds[k][slot / 4][slot % 4]
+    }
+
+    pub(super) fn bound_mut(&mut self, k: usize, slot: usize) -> &mut f32 {
+        &mut self.bounds[k][slot / 4][slot % 4]
     }
 
     /// Slot `slot`'s box.
     pub(super) fn child_box(&self, slot: usize) -> Aabb {
         let corner =
-            |from: usize| Vec3A::new(self.bounds[from][slot], self.bounds[from + 1][slot], self.bounds[from + 2][slot]);
+            |from: usize| Vec3A::new(self.bound(from, slot), self.bound(from + 1, slot), self.bound(from + 2, slot));
         Aabb::new(corner(0), corner(3))
     }
 
     /// Which children the ray's (0, tmax) overlaps (a 4-bit mask) and where it enters each.
     #[inline(always)]
-    fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, Vec4) {
-        let slab = |axis: usize| {
-            let near = (self.bounds[r.near[axis]] - r.o[axis]) * r.inv[axis];
-            let far = (self.bounds[r.far[axis]] - r.o[axis]) * r.inv[axis];
-            (near, far)
-        };
-        let (x, y, z) = (slab(0), slab(1), slab(2));
-        let t_enter = x.0.max(y.0).max(z.0).max(Vec4::ZERO);
-        let t_exit = x.1.min(y.1).min(z.1).min(Vec4::splat(tmax)) * FAR_SLACK;
-        (t_enter.cmple(t_exit).bitmask(), t_enter)
+    fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
+        let (mut mask, mut enter) = (0, [0.0; WIDTH]);
+        for q in 0..QUARTETS {
+            let slab = |axis: usize| {
+                let near = (self.bounds[r.near[axis]][q] - r.o[axis]) * r.inv[axis];
+                let far = (self.bounds[r.far[axis]][q] - r.o[axis]) * r.inv[axis];
+                (near, far)
+            };
+            let (x, y, z) = (slab(0), slab(1), slab(2));
+            let t_enter = x.0.max(y.0).max(z.0).max(Vec4::ZERO);
+            let t_exit = x.1.min(y.1).min(z.1).min(Vec4::splat(tmax)) * FAR_SLACK;
+            mask |= t_enter.cmple(t_exit).bitmask() << (4 * q);
+            t_enter.write_to_slice(&mut enter[4 * q..4 * q + 4]);
+        }
+        (mask, enter)
     }
 }
 
-impl Bvh4 {
+impl Bvh8 {
     pub(super) fn empty() -> Self {
-        Bvh4 { nodes: Vec::new(), root: EMPTY, stack_needed: 0 }
+        Bvh8 { nodes: Vec::new(), root: EMPTY, stack_needed: 0 }
     }
 
     /// Walks the nodes `r` enters within its (0, tmax), nearest child first, handing each
@@ -130,7 +160,7 @@ impl Bvh4 {
                         continue;
                     }
                     // Two or more: push them farthest first, keep the nearest.
-                    let mut hits = [(0u32, 0f32); 4];
+                    let mut hits = [(0u32, 0f32); WIDTH];
                     hits[0] = (node.child[first], t_enter[first]);
                     let mut n = 1;
                     while mask != 0 {
@@ -173,7 +203,7 @@ impl Bvh4 {
     }
 }
 
-/// What a traversal does at each leaf it reaches (`Bvh4::traverse`). A trait, not a closure,
+/// What a traversal does at each leaf it reaches (`Bvh8::traverse`). A trait, not a closure,
 /// for its `#[inline(always)]`: LLVM left the closures out of line, and so compiled for the
 /// baseline instruction set under every render loop's (`isa`).
 pub(super) trait Leaf {
