@@ -62,6 +62,10 @@ impl std::ops::AddAssign for ExactSum {
     }
 }
 
+// Inlined, as every callee of the render loop is, so that each instruction-set copy of the
+// loop has its own (`crate::isa`): out of line it ran as SSE2 code, 3.9 % of a bunny-ground
+// render's instructions.
+#[inline(always)]
 fn exact3(v: DVec3) -> [ExactSum; 3] {
     [ExactSum::of(v.x), ExactSum::of(v.y), ExactSum::of(v.z)]
 }
@@ -89,6 +93,7 @@ pub struct PixelSums {
 
 impl PixelSums {
     /// One sample's: its square is exact in f64 (24 × 2 bits of a product of two f32).
+    #[inline(always)]
     pub fn of(r: Vec3) -> Self {
         let r = r.as_dvec3();
         Self { radiance: exact3(r), radiance2: exact3(r * r) }
@@ -113,6 +118,7 @@ pub struct AovSums {
 }
 
 impl AovSums {
+    #[inline(always)]
     pub fn of(albedo: Vec3, normal: Vec3, depth: f32) -> Self {
         Self { albedo: exact3(albedo.as_dvec3()), normal: exact3(normal.as_dvec3()), depth: ExactSum::of(depth as f64) }
     }

@@ -23,13 +23,17 @@ impl Triangle4 {
         Self { index: std::array::from_fn(|k| std::array::from_fn(|i| lane(i)[k])) }
     }
 
-    /// Lane `lane`'s vertex indices.
+    /// Lane `lane`'s vertex indices. (Written out: `array::map`'s closure, left out of
+    /// line, ran as SSE2 code under every render loop, `crate::isa`.)
+    #[inline(always)]
     pub fn vertex_index(&self, lane: usize) -> [u32; 3] {
-        self.index.map(|k| k[lane])
+        [self.index[0][lane], self.index[1][lane], self.index[2][lane]]
     }
 
+    #[inline(always)]
     pub fn triangle(&self, positions: &[Vec3], lane: usize) -> [Vec3; 3] {
-        self.vertex_index(lane).map(|i| positions[i as usize])
+        let [a, b, c] = self.vertex_index(lane);
+        [positions[a as usize], positions[b as usize], positions[c as usize]]
     }
 
     /// Vertex `k` of the four lanes, axis by axis. (Written lane by lane: gathering with
