@@ -15,7 +15,8 @@ pub(super) const LEAF: u32 = 1 << 31;
 pub(super) const EMPTY: u32 = u32::MAX;
 /// Traversal keeps this many deferred children on its stack without allocating; a BVH deep
 /// enough to need more (possible only for pathological inputs) traverses with a heap stack.
-pub(super) const STACK: usize = 96;
+/// 128 entries are 18 levels of `WIDTH - 1`; the 2M-triangle mesh's tree needs 78.
+pub(super) const STACK: usize = 128;
 /// Children a node holds. Eight, not four: a room's six walls and the boxes inside it fit
 /// under one node, where four slots grouped two walls under a child whose box is the whole
 /// room, which every ray from inside then entered (the closed Cornell box: 1,215.4M → 1,098.7M
@@ -100,7 +101,8 @@ impl Node {
         Aabb::new(corner(0), corner(3))
     }
 
-    /// Which children the ray's (0, tmax) overlaps (a 4-bit mask) and where it enters each.
+    /// Which children the ray's (0, tmax) overlaps (a mask, bit i for slot i) and where it
+    /// enters each.
     #[inline(always)]
     fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
         let (mut mask, mut enter) = (0, [0.0; WIDTH]);
