@@ -68,7 +68,7 @@ const MULTIJITTER_CELLS: u32 = 1 << 24;
 
 /// Samplers whose multijitter hashes `Sampler::get2_each` takes together: eight 64-bit lanes
 /// fill an AVX-512 register, sixteen 32-bit ones too.
-const LANES: usize = 8;
+pub(crate) const LANES: usize = 8;
 
 pub struct Sampler {
     kind: SamplerKind,
@@ -99,21 +99,28 @@ struct Grid {
     in_grid: u32,
 }
 
-impl Sampler {
-    /// Sample `sample` of `count` in pixel `pixel`; `count` sizes the multijitter pattern and
-    /// is not used by the other samplers.
-    ///
-    /// The whole triple is hashed into PCG's state. (Using the sample index as PCG's stream
-    /// instead is a trap: streams started from one state differ by a small increment, so their
-    /// first outputs are nearly equal — every sample of a pixel then landed on almost the same
-    /// film position, which the furnace test caught at the sphere's silhouette.)
-    // Always inline: where the codegen partition put it apart from the render loop, the call
-    // cost 0.7 % of a render's instructions, and `#[inline]` alone did not keep it there once
-    // it set up the permutations' domains.
+/// What the samplers of every pixel's sample `sample` share: all but their pixel's hashes.
+/// `Sampler::new` is `SampleSamplers::new` then `at_each` of one pixel; a wave (`crate::wave`),
+/// whose paths are one sample of many pixels, sets this up once and hashes its pixels a lane
+/// each.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleSamplers {
+    kind: SamplerKind,
+    seed: u64,
+    /// splitmix64 of the sample index, which every pixel's state hash takes.
+    sample_hash: u64,
+    index_reversed: u32,
+    strata: Domain,
+    in_count: u32,
+    grid: Grid,
+}
+
+impl SampleSamplers {
+    /// Sample `sample` of `count`; `count` sizes the multijitter pattern and is not used by
+    /// the other samplers.
     #[inline(always)]
-    pub fn new(kind: SamplerKind, seed: u64, pixel: u64, sample: u64, count: u32) -> Self {
-        let rng = Pcg::new(splitmix64(seed ^ splitmix64(pixel ^ splitmix64(sample))));
-        let pixel_hash = splitmix64(seed ^ splitmix64(pixel));
+    pub fn new(kind: SamplerKind, seed: u64, sample: u64, count: u32) -> Self {
+        let sample_hash = splitmix64(sample);
         let count = count.clamp(1, MULTIJITTER_CELLS);
         // Kensler's grid for a square pixel has ⌊√count⌋ columns; a power of two instead makes
         // a cell's column and row a mask and a shift, and the grid exact for every power-of-two
@@ -129,10 +136,10 @@ impl Sampler {
         let inv_cells = 1.0 / cells as f32;
         // Bit reversal is some twenty instructions without a native one: only Sobol needs it.
         let index_reversed = if kind == SamplerKind::Sobol { sample.reverse_bits() } else { 0 };
-        Sampler {
+        SampleSamplers {
             kind,
-            rng,
-            pixel_hash,
+            seed,
+            sample_hash,
             index_reversed,
             strata: Domain::new(count),
             in_count,
@@ -144,8 +151,46 @@ impl Sampler {
                 inv_cells,
                 in_grid,
             },
-            dimension: 0,
         }
+    }
+
+    /// The samplers of `L` pixels, their hashes taken a lane each.
+    ///
+    /// The whole triple (seed, pixel, sample) is hashed into PCG's state. (Using the sample
+    /// index as PCG's stream instead is a trap: streams started from one state differ by a
+    /// small increment, so their first outputs are nearly equal — every sample of a pixel then
+    /// landed on almost the same film position, which the furnace test caught at the sphere's
+    /// silhouette.)
+    #[inline(always)]
+    pub fn at_each<const L: usize>(&self, pixels: [u64; L]) -> [Sampler; L] {
+        let (mut state, mut pixel_hash) = ([0; L], [0; L]);
+        for l in 0..L {
+            state[l] = splitmix64(self.seed ^ splitmix64(pixels[l] ^ self.sample_hash));
+            pixel_hash[l] = splitmix64(self.seed ^ splitmix64(pixels[l]));
+        }
+        std::array::from_fn(|l| Sampler {
+            kind: self.kind,
+            rng: Pcg::new(state[l]),
+            pixel_hash: pixel_hash[l],
+            index_reversed: self.index_reversed,
+            strata: self.strata,
+            in_count: self.in_count,
+            grid: self.grid,
+            dimension: 0,
+        })
+    }
+}
+
+impl Sampler {
+    /// Sample `sample` of `count` in pixel `pixel`; `count` sizes the multijitter pattern and
+    /// is not used by the other samplers.
+    // Always inline: where the codegen partition put it apart from the render loop, the call
+    // cost 0.7 % of a render's instructions, and `#[inline]` alone did not keep it there once
+    // it set up the permutations' domains.
+    #[inline(always)]
+    pub fn new(kind: SamplerKind, seed: u64, pixel: u64, sample: u64, count: u32) -> Self {
+        let [sampler] = SampleSamplers::new(kind, seed, sample, count).at_each([pixel]);
+        sampler
     }
 
     #[inline]

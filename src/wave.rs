@@ -1,13 +1,15 @@
 //! The integrator's paths advanced together: one sample of every pixel of a tile, a stage at
-//! a time over all the paths still going (closest hits, interactions, shadow rays), where
-//! `integrator::trace` takes one path's rays one after the other. Each path does what `trace`
-//! would do with it, number for number and bit for bit (`tests/render/wave.rs`); what
-//! changes is the order of the work, so that each stage is one loop over many paths.
+//! a time over all the paths still going (camera rays, closest hits, the interactions' random
+//! numbers, interactions, shadow rays), where `integrator::trace` takes one path's rays one
+//! after the other. Each path does what `trace` would do with it, number for number and bit
+//! for bit (`tests/render/wave.rs`); what changes is the order of the work, so that each stage
+//! is one loop over many paths, and some of them (camera rays, numbers) work on `LANES` paths
+//! per instruction.
 
 use crate::accel::Intersection;
 use crate::film::{AovSums, PixelSums, Tile};
-use crate::integrator::{CameraPath, Numbers, Path, Shadow, Tracer, camera_path};
-use crate::sampler::Sampler;
+use crate::integrator::{Numbers, Path, Shadow, Tracer};
+use crate::sampler::{LANES, SampleSamplers, Sampler};
 use crate::scene::Scene;
 use glam::Vec2;
 
@@ -37,17 +39,10 @@ impl Wave {
     pub fn render(&mut self, scene: &Scene, tracer: &impl Tracer, tile: &mut Tile, k: u32) {
         // Sized for the tile once, where growing them push by push cost 1.8 % of a bunny render.
         let n = (tile.width * tile.height) as usize;
-        reset(&mut self.paths, n);
-        reset(&mut self.samplers, n);
-        for y in tile.y0..tile.y0 + tile.height {
-            for x in tile.x0..tile.x0 + tile.width {
-                let CameraPath { path, sampler } = camera_path(scene, x, y, k);
-                self.paths.push(path);
-                self.samplers.push(sampler);
-            }
-        }
         // Each round's lists hold at most one entry a path: sized once, so that a later wave
         // with more of its paths alive at some round does not grow them.
+        reset(&mut self.paths, n);
+        reset(&mut self.samplers, n);
         reset(&mut self.live, n);
         reset(&mut self.next, n);
         reset(&mut self.hits, n);
@@ -58,6 +53,7 @@ impl Wave {
         for i in 0..n as u32 {
             self.live.push(i);
         }
+        self.camera_paths(scene, tile, k);
         for depth in 0.. {
             if self.live.is_empty() {
                 break;
@@ -123,6 +119,43 @@ impl Wave {
             if let Some(a) = tile.aovs.get_mut(j) {
                 *a += AovSums::of(p.albedo, p.normal, p.depth);
             }
+        }
+    }
+}
+
+impl Wave {
+    /// The camera paths of sample `k` of every pixel of `tile`, in rows, as
+    /// `integrator::camera_path` makes each: their samplers' hashes, their film positions (the
+    /// samplers' first numbers) and their directions, `LANES` pixels at a time, a lane each.
+    #[inline(always)]
+    fn camera_paths(&mut self, scene: &Scene, tile: &Tile, k: u32) {
+        let s = &scene.settings;
+        let seeds = SampleSamplers::new(s.sampler, s.seed, k as u64, s.spp);
+        let pixel = |j: usize| {
+            let (x, y) = (tile.x0 + j as u32 % tile.width, tile.y0 + j as u32 / tile.width);
+            (x, y, y as u64 * s.width as u64 + x as u64)
+        };
+        let n = self.live.len();
+        let whole = n - n % LANES;
+        for j in (0..whole).step_by(LANES) {
+            self.samplers.extend(seeds.at_each(std::array::from_fn::<_, LANES, _>(|l| pixel(j + l).2)));
+        }
+        for j in whole..n {
+            self.samplers.extend(seeds.at_each([pixel(j).2]));
+        }
+        Sampler::get2_each(&mut self.samplers, &self.live, &mut self.light);
+        let film = |j: usize| {
+            let (x, y, _) = pixel(j);
+            Vec2::new(x as f32, y as f32) + self.light[j]
+        };
+        let camera = &scene.camera;
+        for j in (0..whole).step_by(LANES) {
+            let d = camera.directions(std::array::from_fn::<_, LANES, _>(|l| film(j + l)), s.width, s.height);
+            self.paths.extend(d.map(|d| Path::new(camera.position, d)));
+        }
+        for j in whole..n {
+            let [d] = camera.directions([film(j)], s.width, s.height);
+            self.paths.push(Path::new(camera.position, d));
         }
     }
 }

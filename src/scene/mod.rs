@@ -47,11 +47,28 @@ impl Camera {
 
     /// The unit direction through film point `film` (pixels, from the top-left) of a
     /// `width` × `height` film.
+    #[inline(always)]
     pub fn direction(&self, film: Vec2, width: u32, height: u32) -> Vec3 {
+        let [d] = self.directions([film], width, height);
+        d
+    }
+
+    /// `direction` of `L` film points, a lane each: written component by component so that
+    /// each instruction set's copy of the render loop (`isa`) compiles it to its vectors.
+    #[inline(always)]
+    pub fn directions<const L: usize>(&self, film: [Vec2; L], width: u32, height: u32) -> [Vec3; L] {
         let aspect = width as f32 / height as f32;
-        let x = (2.0 * film.x / width as f32 - 1.0) * self.tan_half_fov * aspect;
-        let y = (1.0 - 2.0 * film.y / height as f32) * self.tan_half_fov;
-        (self.forward + x * self.right + y * self.up).normalize()
+        let (f, r, u) = (self.forward, self.right, self.up);
+        let (mut dx, mut dy, mut dz) = ([0.0; L], [0.0; L], [0.0; L]);
+        for l in 0..L {
+            let x = (2.0 * film[l].x / width as f32 - 1.0) * self.tan_half_fov * aspect;
+            let y = (1.0 - 2.0 * film[l].y / height as f32) * self.tan_half_fov;
+            // forward + x right + y up, then normalised as glam's `normalize` does it.
+            let (vx, vy, vz) = (f.x + x * r.x + y * u.x, f.y + x * r.y + y * u.y, f.z + x * r.z + y * u.z);
+            let inv = 1.0 / (vx * vx + vy * vy + vz * vz).sqrt();
+            (dx[l], dy[l], dz[l]) = (vx * inv, vy * inv, vz * inv);
+        }
+        std::array::from_fn(|l| Vec3::new(dx[l], dy[l], dz[l]))
     }
 }
 

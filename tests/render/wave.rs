@@ -98,10 +98,11 @@ fn the_wave_renders_what_the_one_path_loop_traces() {
         ("scenes/bench/bunny-ground.toml", &[][..]),
         ("scenes/default.toml", &["render.rr_depth=1", "render.clamp=0.5", "render.max_bounces=5"][..]),
     ] {
-        // 20 × 20: a full 16 × 16 tile and partial ones beside it.
+        // 21 × 19: a full 16 × 16 tile and partial ones beside it, of 5 × 16, 16 × 3 and
+        // 5 × 3 pixels: whole groups of `LANES` camera paths and the pixels left over.
         let overrides = Overrides {
-            width: Some(20),
-            height: Some(20),
+            width: Some(21),
+            height: Some(19),
             spp: Some(3),
             ..Overrides::defines(parse_defines(defines.iter().copied()).unwrap())
         };
