@@ -272,9 +272,10 @@ impl Sampler {
                     *key = Keys::of(samplers[i as usize].pixel_hash, dimension);
                 }
                 let fine = grid.fine_cells(keys);
-                for l in 0..LANES {
-                    out.push(grid.jitter(fine[l], jitter[l]));
-                }
+                // Gathered, then added at once: pushed lane by lane, each push checked the
+                // vector's room (1.4 % of a bunny-ground render's instructions).
+                let points: [Vec2; LANES] = std::array::from_fn(|l| grid.jitter(fine[l], jitter[l]));
+                out.extend_from_slice(&points);
             } else {
                 out.extend_from_slice(&jitter.map(|[x, y]| Vec2::new(x, y)));
             }
