@@ -190,9 +190,10 @@ impl Path {
         if depth == settings.max_bounces {
             return end;
         }
-        let sp = scene.shade(&isect, hit, d);
+        let mut textured = None;
+        let sp = scene.shade(&isect, hit, d, &mut textured);
         if depth == 0 {
-            (out.albedo, out.normal, out.depth) = (sp.material().reflectance(), sp.frame.n, isect.t);
+            (out.albedo, out.normal, out.depth) = (sp.material.reflectance(), sp.frame.n, isect.t);
         }
         let wo = sp.frame.to_local(-d);
         // Light sample.
@@ -201,7 +202,7 @@ impl Path {
             && ls.wi.dot(sp.ng) > 0.0
         {
             let wi = sp.frame.to_local(ls.wi);
-            let e = sp.material().eval(wo, wi);
+            let e = sp.material.eval(wo, wi);
             if e.f != Vec3::ZERO {
                 out.rays += 1;
                 let contribution = beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
@@ -209,7 +210,7 @@ impl Path {
             }
         }
         // BRDF sample.
-        let Some(s) = sp.material().sample(wo, u.brdf) else { return Step { shadow, goes_on: false } };
+        let Some(s) = sp.material.sample(wo, u.brdf) else { return Step { shadow, goes_on: false } };
         let wi = sp.frame.to_world(s.wi);
         if wi.dot(sp.ng) <= 0.0 {
             return Step { shadow, goes_on: false };

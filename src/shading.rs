@@ -59,26 +59,26 @@ pub struct ShadingPoint<'a> {
     /// The geometric normal, turned toward the incoming ray.
     pub ng: Vec3,
     pub frame: Frame,
-    /// The scene's, not a copy: copying it at every hit cost the Cornell box 2.2 % of its
-    /// instructions.
-    pub scene_material: &'a Material,
-    /// On a textured mesh, the material with this hit's texels for its reflectances.
-    pub textured: Option<Material>,
-}
-
-impl ShadingPoint<'_> {
-    /// The material at this hit.
-    #[inline(always)]
-    pub fn material(&self) -> &Material {
-        self.textured.as_ref().unwrap_or(self.scene_material)
-    }
+    /// The material at this hit: the scene's, not a copy (copying it at every hit cost the
+    /// Cornell box 2.2 % of its instructions), or on a textured mesh the caller's slot, where
+    /// `shade` wrote the material with this hit's texels for its reflectances.
+    pub material: &'a Material,
 }
 
 impl Scene {
-    /// Shades the hit `isect` (at `hit`) of a ray travelling along `d`.
+    /// Shades the hit `isect` (at `hit`) of a ray travelling along `d`; a textured mesh's
+    /// material with this hit's texels goes into `textured`. The slot is the caller's so that
+    /// the shading point itself holds no material: holding an `Option<Material>` to lend from,
+    /// it was built in memory, 1.6 % of the closed room's instructions.
     // Inlined into the path loop (integrator.rs says why).
     #[inline(always)]
-    pub fn shade(&self, isect: &Intersection, hit: Hit, d: Vec3) -> ShadingPoint<'_> {
+    pub fn shade<'a>(
+        &'a self,
+        isect: &Intersection,
+        hit: Hit,
+        d: Vec3,
+        textured: &'a mut Option<Material>,
+    ) -> ShadingPoint<'a> {
         let shape = &self.shapes[self.accel.group(isect) as usize];
         let material = &self.materials[shape.material as usize];
         let mesh = shape.mesh.map(|m| &self.meshes[m as usize]);
@@ -117,17 +117,17 @@ impl Scene {
         };
         // Only a textured mesh pays for texture coordinates and look-ups (its load checked that
         // it has coordinates).
-        let textured = match (shape.maps.any(), mesh, triangle) {
+        let material = match (shape.maps.any(), mesh, triangle) {
             (true, Some(m), Some(t)) => {
                 let uv = m.uvs[t[0] as usize] * (1.0 - hit.uv.x - hit.uv.y)
                     + m.uvs[t[1] as usize] * hit.uv.x
                     + m.uvs[t[2] as usize] * hit.uv.y;
                 let texel = |map: Option<u32>| map.map(|i| self.textures[i as usize].eval(uv));
-                Some(material.with_reflectances(texel(shape.maps.rs), texel(shape.maps.rd)))
+                textured.insert(material.with_reflectances(texel(shape.maps.rs), texel(shape.maps.rd)))
             }
-            _ => None,
+            _ => material,
         };
-        ShadingPoint { hit, ng, frame, scene_material: material, textured }
+        ShadingPoint { hit, ng, frame, material }
     }
 }
 

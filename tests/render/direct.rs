@@ -55,7 +55,8 @@ fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
     let p = o + (-b - disc.sqrt()) * d;
     let isect = s.accel.intersect(o, d, f32::INFINITY).expect("the ray meets the sphere");
     assert!(matches!(s.accel.primitive(isect.primitive), Primitive::Sphere { .. }));
-    let sp = s.shade(&isect, s.accel.hit(&isect, o, d), d);
+    let mut textured = None;
+    let sp = s.shade(&isect, s.accel.hit(&isect, o, d), d, &mut textured);
     let wo = sp.frame.to_local(-d);
     let Primitive::Quad { corner, edge1, edge2 } =
         s.accel.primitives().find(|p| matches!(p, Primitive::Quad { .. })).unwrap()
@@ -76,7 +77,7 @@ fn radiance_at(s: &Scene, d: Vec3) -> Option<f64> {
                 return DVec3::ZERO;
             }
             let wl = sp.frame.to_local(wi);
-            (sp.material().f(wo, wl) * (5.0 * wl.z.max(0.0) * cos_l / d2)).as_dvec3() * area
+            (sp.material.f(wo, wl) * (5.0 * wl.z.max(0.0) * cos_l / d2)).as_dvec3() * area
         },
         &[(DVec2::ZERO, DVec2::ONE)],
         1e-5,

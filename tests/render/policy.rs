@@ -123,7 +123,7 @@ translate = [10.0, 0.0, 0.0]
         let o = o - s.origin.as_vec3();
         let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
         let hit = s.accel.hit(&isect, o, d);
-        s.shade(&isect, hit, d).frame
+        s.shade(&isect, hit, d, &mut None).frame
     };
     use glam::Vec3;
     let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-4;
@@ -145,7 +145,7 @@ translate = [10.0, 0.0, 0.0]
             .unwrap();
     let isect = iso.accel.intersect(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, f32::INFINITY).unwrap();
     let hit = iso.accel.hit(&isect, Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
-    assert_eq!(iso.shade(&isect, hit, -Vec3::Z).frame, lobe::shading::Frame::from_normal(hit.ng));
+    assert_eq!(iso.shade(&isect, hit, -Vec3::Z, &mut None).frame, lobe::shading::Frame::from_normal(hit.ng));
 }
 
 /// Interpolated normals follow their vertices wherever the loader stores them: two instances
@@ -186,7 +186,7 @@ translate = [3.0, 0.0, 0.0]
         let isect = s.accel.intersect(o, d, f32::INFINITY).expect("a hit");
         let hit = s.accel.hit(&isect, o, d);
         let expected = (0.1 * normals[1] + 0.8 * normals[3] + 0.1 * normals[0]).normalize();
-        let n = s.shade(&isect, hit, d).frame.n;
+        let n = s.shade(&isect, hit, d, &mut None).frame.n;
         assert!((n - expected).length() < 1e-5, "mesh at x = {x0}: {n} against {expected}");
     }
 }
