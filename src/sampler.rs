@@ -274,7 +274,10 @@ impl Sampler {
                 let fine = grid.fine_cells(keys);
                 // Gathered, then added at once: pushed lane by lane, each push checked the
                 // vector's room (1.4 % of a bunny-ground render's instructions).
-                let points: [Vec2; LANES] = std::array::from_fn(|l| grid.jitter(fine[l], jitter[l]));
+                let mut points = [Vec2::ZERO; LANES];
+                for l in 0..LANES {
+                    points[l] = grid.jitter(fine[l], jitter[l]);
+                }
                 out.extend_from_slice(&points);
             } else {
                 out.extend_from_slice(&jitter.map(|[x, y]| Vec2::new(x, y)));

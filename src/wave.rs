@@ -137,8 +137,14 @@ impl Wave {
         };
         let n = self.live.len();
         let whole = n - n % LANES;
+        // Lanes filled by loops, not `array::from_fn`, whose closures LLVM left out of line
+        // (and so compiled for the baseline instruction set, `crate::isa`).
         for j in (0..whole).step_by(LANES) {
-            self.samplers.extend(seeds.at_each(std::array::from_fn::<_, LANES, _>(|l| pixel(j + l).2)));
+            let mut pixels = [0; LANES];
+            for (l, p) in pixels.iter_mut().enumerate() {
+                *p = pixel(j + l).2;
+            }
+            self.samplers.extend(seeds.at_each(pixels));
         }
         for j in whole..n {
             self.samplers.extend(seeds.at_each([pixel(j).2]));
@@ -150,8 +156,13 @@ impl Wave {
         };
         let camera = &scene.camera;
         for j in (0..whole).step_by(LANES) {
-            let d = camera.directions(std::array::from_fn::<_, LANES, _>(|l| film(j + l)), s.width, s.height);
-            self.paths.extend(d.map(|d| Path::new(camera.position, d)));
+            let mut points = [Vec2::ZERO; LANES];
+            for (l, p) in points.iter_mut().enumerate() {
+                *p = film(j + l);
+            }
+            for d in camera.directions(points, s.width, s.height) {
+                self.paths.push(Path::new(camera.position, d));
+            }
         }
         for j in whole..n {
             let [d] = camera.directions([film(j)], s.width, s.height);

@@ -200,29 +200,22 @@ impl AshikhminShirley {
 
     /// (cos φ, sin φ) from eq. 9 in each quarter: q = 0 gives φ(t), q = 1 gives π - φ(1 - t),
     /// q = 2 gives π + φ(t), q = 3 gives 2π - φ(1 - t): mirrored, so continuous at the seams.
+    // Inlined into the path loop, as `sample` is: out of line it ran as SSE2 code under every
+    // instruction set's copy of the loop (`crate::isa`), 0.8 % of a glossy bunny-ground render.
+    #[inline(always)]
     fn sample_azimuth(&self, u: f32) -> (f32, f32) {
         let x = 4.0 * u;
         let q = (x as u32).min(3);
         let t = x - q as f32;
-        match q {
-            0 => self.first_quadrant_azimuth(t),
-            1 => {
-                let (c, s) = self.first_quadrant_azimuth(1.0 - t);
-                (-c, s)
-            }
-            2 => {
-                let (c, s) = self.first_quadrant_azimuth(t);
-                (-c, -s)
-            }
-            _ => {
-                let (c, s) = self.first_quadrant_azimuth(1.0 - t);
-                (c, -s)
-            }
-        }
+        // The odd quarters mirror t, the middle two negate the cosine and the last two the sine:
+        // one call of the first quarter's map, whichever the quarter.
+        let (c, s) = self.first_quadrant_azimuth(if q & 1 == 1 { 1.0 - t } else { t });
+        (if q == 1 || q == 2 { -c } else { c }, if q >= 2 { -s } else { s })
     }
 
     /// Eq. 9, φ = atan(sqrt((nu+1)/(nv+1)) tan(πt/2)), written as the atan2 of its sine and
     /// cosine parts so that t = 1 gives φ = π/2 rather than atan(∞).
+    #[inline(always)]
     pub fn first_quadrant_azimuth(&self, t: f32) -> (f32, f32) {
         let (s, c) = (FRAC_PI_2 * t).sin_cos();
         let x = self.sqrt_nv1 * c;

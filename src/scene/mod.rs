@@ -68,7 +68,11 @@ impl Camera {
             let inv = 1.0 / (vx * vx + vy * vy + vz * vz).sqrt();
             (dx[l], dy[l], dz[l]) = (vx * inv, vy * inv, vz * inv);
         }
-        std::array::from_fn(|l| Vec3::new(dx[l], dy[l], dz[l]))
+        let mut d = [Vec3::ZERO; L];
+        for l in 0..L {
+            d[l] = Vec3::new(dx[l], dy[l], dz[l]);
+        }
+        d
     }
 }
 
