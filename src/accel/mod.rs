@@ -39,9 +39,11 @@ const SHAPE_LEAF_SIZE: usize = 4;
 /// Whether a ray's origin and direction are finite. The box test's min and max pass a NaN as
 /// their other operand, so a NaN ray would enter a node's empty slots (whose codes are not
 /// leaves) instead of missing.
+/// Both at once, in 16-byte vectors: six scalar tests were 1.4 % of the closed room's
+/// instructions.
 #[inline(always)]
 fn finite(o: Vec3, d: Vec3) -> bool {
-    o.is_finite() && d.is_finite()
+    (Vec3A::from(o).is_finite_mask() & Vec3A::from(d).is_finite_mask()).all()
 }
 
 /// The vertices of the triangles handed to `Accel::build`: the k-th triangle among the
