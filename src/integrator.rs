@@ -242,11 +242,16 @@ pub struct CameraPath {
 #[inline(always)]
 pub fn camera_path(scene: &Scene, px: u32, py: u32, k: u32) -> CameraPath {
     let s = &scene.settings;
-    let pixel = py as u64 * s.width as u64 + px as u64;
-    let mut sampler = Sampler::new(s.sampler, s.seed, pixel, k as u64, s.spp);
+    let mut sampler = Sampler::new(s.sampler, s.seed, pixel_number(s, px, py), k as u64, s.spp);
     let film = Vec2::new(px as f32, py as f32) + sampler.get2();
     let d = scene.camera.direction(film, s.width, s.height);
     CameraPath { path: Path::new(scene.camera.position, d), sampler }
+}
+
+/// Pixel (px, py)'s number in the film, row by row: what its samplers are seeded with.
+#[inline(always)]
+pub fn pixel_number(settings: &Settings, px: u32, py: u32) -> u64 {
+    py as u64 * settings.width as u64 + px as u64
 }
 
 /// Sample `k` of pixel (px, py), traced by `trace`.

@@ -8,7 +8,7 @@
 
 use crate::accel::Intersection;
 use crate::film::{AovSums, PixelSums, Tile};
-use crate::integrator::{Numbers, Path, Shadow, Tracer};
+use crate::integrator::{Numbers, Path, Shadow, Tracer, pixel_number};
 use crate::sampler::{LANES, SampleSamplers, Sampler};
 use crate::scene::Scene;
 use glam::Vec2;
@@ -133,7 +133,7 @@ impl Wave {
         let seeds = SampleSamplers::new(s.sampler, s.seed, k as u64, s.spp);
         let pixel = |j: usize| {
             let (x, y) = (tile.x0 + j as u32 % tile.width, tile.y0 + j as u32 / tile.width);
-            (x, y, y as u64 * s.width as u64 + x as u64)
+            (x, y, pixel_number(s, x, y))
         };
         let n = self.live.len();
         let whole = n - n % LANES;
@@ -149,6 +149,8 @@ impl Wave {
         for j in whole..n {
             self.samplers.extend(seeds.at_each([pixel(j).2]));
         }
+        // The film positions, each sampler's first number, held in the buffer the rounds'
+        // light-sample numbers use next.
         Sampler::get2_each(&mut self.samplers, &self.live, &mut self.light);
         let film = |j: usize| {
             let (x, y, _) = pixel(j);
