@@ -17,7 +17,7 @@
 //! of a profile. Inlined, the values stay in registers (Cornell box 1.85 → 1.67 s,
 //! docs/steps.md).
 
-use crate::accel::{Accel, Intersection};
+use crate::accel::{Accel, Intersection, NodeTest};
 use crate::geometry::Ray;
 use crate::sampler::Sampler;
 use crate::scene::{Scene, Settings};
@@ -66,6 +66,26 @@ impl Tracer for Accel {
     #[inline(always)]
     fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
         Accel::occluded(self, o, d, tmax)
+    }
+}
+
+/// The accelerator with its nodes tested by `wide`, the render loop's instruction set's test
+/// (`accel::NodeTest`): the same answers as `Accel`'s own.
+#[derive(Clone, Copy)]
+pub struct Wide<'a, W> {
+    pub accel: &'a Accel,
+    pub wide: W,
+}
+
+impl<W: NodeTest> Tracer for Wide<'_, W> {
+    #[inline(always)]
+    fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
+        self.accel.intersect_with(self.wide, o, d, tmax)
+    }
+
+    #[inline(always)]
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
+        self.accel.occluded_with(self.wide, o, d, tmax)
     }
 }
 

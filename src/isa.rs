@@ -5,10 +5,22 @@
 //!
 //! Each is the same Rust code (`render::render_tile`, with the integrator inlined into it)
 //! compiled under `#[target_feature]`: wider registers and VEX/EVEX encodings, not a different
-//! algorithm. None lets the compiler fuse a multiply and an add (Rust never contracts float
+//! algorithm. The one piece written for a path is the BVH node test, eight boxes in one
+//! 256-bit vector under AVX2 and AVX-512 (`accel::NodeTest`), operation for operation the
+//! 128-bit one. None lets the compiler fuse a multiply and an add (Rust never contracts float
 //! expressions), so every path computes the same bits: `tests/render/isa.rs` checks it.
 
+#[cfg(target_arch = "x86_64")]
+use crate::accel::Avx2;
+use crate::accel::{Halves, NodeTest};
 use anyhow::{Result, bail};
+
+/// Work that `Isa::run` compiles for one instruction set, given that set's node test (a
+/// generic closure, which Rust's closures cannot be).
+pub trait Kernel {
+    type Output;
+    fn run(self, wide: impl NodeTest) -> Self::Output;
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Isa {
@@ -79,33 +91,36 @@ impl Isa {
         Ok(self)
     }
 
-    /// `f`, compiled for this path (which the CPU must have: `available`): `f` is inlined into
-    /// one function per path that carries the path's target features, and so is all that `f`
-    /// inlines. `lobe bench`'s ray batches trace through it, as a render's rays are traced.
-    /// The render loop (`render::render_tile`) has the same three functions written out with
-    /// its arguments: through a closure it took 2.5–3 % more instructions (callgrind, the
-    /// Cornell box and the bunny).
+    /// `kernel`, compiled for this path (which the CPU must have: `available`) and handed
+    /// the path's node test: it is inlined into one function per path that carries the
+    /// path's target features, and so is all that it inlines. `lobe bench`'s ray batches
+    /// trace through it, as a render's rays are traced. The render loop
+    /// (`render::render_tile`) has the same three functions written out with its arguments:
+    /// through a closure it took 2.5–3 % more instructions (callgrind, the Cornell box and
+    /// the bunny).
     #[inline(always)]
-    pub fn run<R>(self, f: impl FnOnce() -> R) -> R {
+    pub fn run<K: Kernel>(self, kernel: K) -> K::Output {
         #[cfg(target_arch = "x86_64")]
         {
             #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-            fn avx2<R>(f: impl FnOnce() -> R) -> R {
-                f()
+            fn avx2<K: Kernel>(kernel: K) -> K::Output {
+                // SAFETY: this copy runs only where the CPU has AVX2 (below).
+                kernel.run(unsafe { Avx2::new_unchecked() })
             }
             #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,avx512f,avx512vl,avx512bw,avx512dq,avx512cd")]
-            fn avx512<R>(f: impl FnOnce() -> R) -> R {
-                f()
+            fn avx512<K: Kernel>(kernel: K) -> K::Output {
+                // SAFETY: as `avx2`'s; AVX-512 includes AVX2.
+                kernel.run(unsafe { Avx2::new_unchecked() })
             }
             debug_assert!(self.available());
             // SAFETY: callers only pick a path that `available` found on this CPU.
             match self {
-                Isa::Avx512 => return unsafe { avx512(f) },
-                Isa::Avx2 => return unsafe { avx2(f) },
+                Isa::Avx512 => return unsafe { avx512(kernel) },
+                Isa::Avx2 => return unsafe { avx2(kernel) },
                 Isa::Sse2 => {}
             }
         }
-        f()
+        kernel.run(Halves)
     }
 
     /// `LOBE_ISA`'s path when it is set, else the widest.

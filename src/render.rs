@@ -2,7 +2,11 @@
 //! time limit or an interruption stops on a sample boundary with every pixel at the same
 //! count.
 
+#[cfg(target_arch = "x86_64")]
+use crate::accel::Avx2;
+use crate::accel::{Halves, NodeTest};
 use crate::film::{Film, Tile};
+use crate::integrator::Wide;
 use crate::isa::Isa;
 use crate::scene::Scene;
 use crate::wave::Wave;
@@ -137,11 +141,14 @@ fn render_tile(isa: Isa, scene: &Scene, tile: &mut Tile, samples: std::ops::Rang
     {
         #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
         fn avx2(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
-            render_tile_for(scene, tile, samples)
+            // SAFETY: this path runs only where the CPU has AVX2 (below).
+            render_tile_for(scene, tile, samples, unsafe { Avx2::new_unchecked() })
         }
         #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,avx512f,avx512vl,avx512bw,avx512dq,avx512cd")]
         fn avx512(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
-            render_tile_for(scene, tile, samples)
+            // SAFETY: as `avx2`'s; AVX-512 includes AVX2. (Its nodes are eight 32-bit boxes,
+            // one 256-bit vector: no 512-bit test has more to do.)
+            render_tile_for(scene, tile, samples, unsafe { Avx2::new_unchecked() })
         }
         debug_assert!(isa.available());
         // SAFETY: `render` only picks a path that `Isa::available` found on this CPU.
@@ -152,17 +159,18 @@ fn render_tile(isa: Isa, scene: &Scene, tile: &mut Tile, samples: std::ops::Rang
         }
     }
     let _ = isa;
-    render_tile_for(scene, tile, samples)
+    render_tile_for(scene, tile, samples, Halves)
 }
 
 /// `render_tile`'s body, inlined into each instruction set's copy (with the wave's stages and
 /// the integrator's steps), so that all of it is compiled for that set.
 #[inline(always)]
-fn render_tile_for(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>) {
+fn render_tile_for(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>, wide: impl NodeTest) {
     tile.clear();
     let mut wave = Wave::default();
+    let tracer = Wide { accel: &scene.accel, wide };
     for k in samples {
-        wave.render(scene, &scene.accel, tile, k);
+        wave.render(scene, &tracer, tile, k);
     }
 }
 

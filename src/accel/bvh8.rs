@@ -2,6 +2,7 @@
 //! traversal, nearest child first. What a leaf holds is the owner's business (`super::packet`,
 //! `Accel`'s spheres and cylinders); `collapse` builds it.
 
+use super::wide::NodeTest;
 use glam::{Vec3, Vec3A, Vec4};
 use obvhs::aabb::Aabb;
 use std::mem::MaybeUninit;
@@ -22,9 +23,9 @@ pub(super) const STACK: usize = 128;
 /// room, which every ray from inside then entered (the closed Cornell box: 1,215.4M → 1,098.7M
 /// instructions, docs/steps.md).
 pub(super) const WIDTH: usize = 8;
-/// A node's children in groups of four, one SIMD test each: glam's `Vec4`, which every
-/// instruction-set path (`crate::isa`) runs as it is. Written over `[f32; 8]`, LLVM made one
-/// 256-bit test under AVX2 for as many instructions and no faster a render.
+/// A node's children in groups of four, one SIMD test each: glam's `Vec4`, for the SSE2 path;
+/// AVX2 and AVX-512 test all eight in one vector (`wide::Avx2`). Written over `[f32; 8]`,
+/// LLVM made one 256-bit test under AVX2 for as many instructions and no faster a render.
 pub(super) const QUARTETS: usize = WIDTH / 4;
 
 /// Eight child boxes, structure of arrays: `bounds[0..3]` the lower x, y, z and `bounds[3..6]`
@@ -32,7 +33,7 @@ pub(super) const QUARTETS: usize = WIDTH / 4;
 /// and are never hit.
 #[derive(Clone, Copy, Debug)]
 #[repr(C)]
-pub(super) struct Node {
+pub struct Node {
     pub(super) bounds: [[Vec4; QUARTETS]; 6],
     pub(super) child: [u32; WIDTH],
 }
@@ -48,11 +49,11 @@ pub(super) struct Bvh8 {
 
 /// A ray prepared for box tests: reciprocal direction (finite, so 0·∞ never makes a NaN) and,
 /// per axis, which of the node's bound arrays is met first.
-pub(super) struct BoxRay {
-    o: [Vec4; 3],
-    inv: [Vec4; 3],
-    near: [usize; 3],
-    far: [usize; 3],
+pub struct BoxRay {
+    pub(super) o: [Vec4; 3],
+    pub(super) inv: [Vec4; 3],
+    pub(super) near: [usize; 3],
+    pub(super) far: [usize; 3],
 }
 
 impl BoxRay {
@@ -71,7 +72,7 @@ impl BoxRay {
 
 /// Slack on the far distance so that rounding in the slab test never culls a box the ray
 /// touches (pbrt-v4's 1 + 2γ₃).
-const FAR_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+pub(super) const FAR_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 impl Node {
     /// The slots that hold a child.
@@ -102,9 +103,9 @@ impl Node {
     }
 
     /// Which children the ray's (0, tmax) overlaps (a mask, bit i for slot i) and where it
-    /// enters each.
+    /// enters each (`wide::Halves`; `wide::Avx2` computes the same in one vector).
     #[inline(always)]
-    fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
+    pub(super) fn intersect(&self, r: &BoxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
         let (mut mask, mut enter) = (0, [0.0; WIDTH]);
         for q in 0..QUARTETS {
             let slab = |axis: usize| {
@@ -127,10 +128,11 @@ impl Bvh8 {
         Bvh8 { nodes: Vec::new(), root: EMPTY, stack_needed: 0 }
     }
 
-    /// Walks the nodes `r` enters within its (0, tmax), nearest child first, handing each
-    /// leaf to `leaf`, which may shorten `tmax` (a closer hit) and returns true to stop.
+    /// Walks the nodes `r` enters within its (0, tmax), nearest child first, each tested by
+    /// `wide`, handing each leaf to `leaf`, which may shorten `tmax` (a closer hit) and
+    /// returns true to stop.
     #[inline(always)]
-    pub(super) fn traverse(&self, r: &BoxRay, tmax: &mut f32, leaf: &mut impl Leaf) {
+    pub(super) fn traverse(&self, wide: impl NodeTest, r: &BoxRay, tmax: &mut f32, leaf: &mut impl Leaf) {
         if self.root == EMPTY {
             return;
         }
@@ -153,7 +155,7 @@ impl Bvh8 {
                 }
             } else {
                 let node = &self.nodes[current as usize];
-                let (mut mask, t_enter) = node.intersect(r, *tmax);
+                let (mut mask, t_enter) = wide.test(node, r, *tmax);
                 if mask != 0 {
                     let first = mask.trailing_zeros() as usize;
                     mask &= mask - 1;

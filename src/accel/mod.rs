@@ -19,6 +19,7 @@ mod collapse;
 mod packet;
 mod quad4;
 mod triangle4;
+mod wide;
 
 use crate::geometry::{self, Hit, Primitive};
 use bvh8::{BoxRay, Bvh8, Leaf, leaf_code, leaf_range};
@@ -32,6 +33,9 @@ use packet::{Packed, PacketHit};
 use quad4::Quad4;
 use std::time::Instant;
 use triangle4::Triangle4;
+#[cfg(target_arch = "x86_64")]
+pub use wide::Avx2;
+pub use wide::{Halves, NodeTest};
 
 /// Spheres and cylinders per leaf, tested one by one.
 const SHAPE_LEAF_SIZE: usize = 4;
@@ -189,21 +193,27 @@ impl Accel {
     // (integrator.rs says more; docs/steps.md has the measurement).
     #[inline(always)]
     pub fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
+        self.intersect_with(Halves, o, d, tmax)
+    }
+
+    /// `intersect`, with nodes tested by `wide`: the same answer by either test.
+    #[inline(always)]
+    pub fn intersect_with(&self, wide: impl NodeTest, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection> {
         if !finite(o, d) {
             return None;
         }
         let (r, ray) = (BoxRay::new(o, d), geometry::TestRay::new(o, d));
         let mut t = tmax;
         let (mut slot, mut uv) = (None, Vec2::ZERO);
-        if let Some(PacketHit { packet, lane, uv: st }) = self.quads.intersect(&r, &ray, &mut t) {
+        if let Some(PacketHit { packet, lane, uv: st }) = self.quads.intersect(wide, &r, &ray, &mut t) {
             (slot, uv) = (Some(Slot::Quad { packet, lane }), st);
         }
         let mut shapes = NearestShape { shapes: &self.analytic, ray: &ray, best: None };
-        self.shapes.traverse(&r, &mut t, &mut shapes);
+        self.shapes.traverse(wide, &r, &mut t, &mut shapes);
         if let Some(i) = shapes.best {
             slot = Some(Slot::Analytic(i));
         }
-        if let Some(PacketHit { packet, lane, uv: b }) = self.triangles.intersect(&r, &ray, &mut t) {
+        if let Some(PacketHit { packet, lane, uv: b }) = self.triangles.intersect(wide, &r, &ray, &mut t) {
             (slot, uv) = (Some(Slot::Triangle { packet, lane }), b);
         }
         let slot = slot?;
@@ -221,16 +231,22 @@ impl Accel {
     // went out of line when the accelerator became a folder of modules.
     #[inline(always)]
     pub fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
+        self.occluded_with(Halves, o, d, tmax)
+    }
+
+    /// `occluded`, with nodes tested by `wide`.
+    #[inline(always)]
+    pub fn occluded_with(&self, wide: impl NodeTest, o: Vec3, d: Vec3, tmax: f32) -> bool {
         if !finite(o, d) {
             return false;
         }
         let (r, ray) = (BoxRay::new(o, d), geometry::TestRay::new(o, d));
-        if self.quads.occluded(&r, &ray, tmax) {
+        if self.quads.occluded(wide, &r, &ray, tmax) {
             return true;
         }
         let mut shapes = AnyShape { shapes: &self.analytic, ray: &ray, hit: false };
-        self.shapes.traverse(&r, &mut { tmax }, &mut shapes);
-        shapes.hit || self.triangles.occluded(&r, &ray, tmax)
+        self.shapes.traverse(wide, &r, &mut { tmax }, &mut shapes);
+        shapes.hit || self.triangles.occluded(wide, &r, &ray, tmax)
     }
 
     /// Where the ray o + t·d of `isect` landed: for packed primitives from the surface

@@ -3,6 +3,7 @@
 
 use super::build_bvh2;
 use super::bvh8::{BoxRay, Bvh8, LEAF_MAX, Leaf, leaf_code, leaf_range};
+use super::wide::NodeTest;
 use crate::geometry::{self, Primitive};
 use glam::{Vec2, Vec3, Vec4};
 use obvhs::bvh2::Bvh2;
@@ -159,16 +160,22 @@ impl<P: Packet> Packed<P> {
 
     /// The nearest hit closer than `t_best`, shortening `t_best`.
     #[inline(always)]
-    pub(super) fn intersect(&self, r: &BoxRay, ray: &geometry::TestRay, t_best: &mut f32) -> Option<PacketHit> {
+    pub(super) fn intersect(
+        &self,
+        wide: impl NodeTest,
+        r: &BoxRay,
+        ray: &geometry::TestRay,
+        t_best: &mut f32,
+    ) -> Option<PacketHit> {
         let mut leaf = Nearest { set: self, ray, prepared: None, best: None };
-        self.bvh.traverse(r, t_best, &mut leaf);
+        self.bvh.traverse(wide, r, t_best, &mut leaf);
         leaf.best
     }
 
     #[inline(always)]
-    pub(super) fn occluded(&self, r: &BoxRay, ray: &geometry::TestRay, tmax: f32) -> bool {
+    pub(super) fn occluded(&self, wide: impl NodeTest, r: &BoxRay, ray: &geometry::TestRay, tmax: f32) -> bool {
         let mut leaf = Any { set: self, ray, prepared: None, hit: false };
-        self.bvh.traverse(r, &mut { tmax }, &mut leaf);
+        self.bvh.traverse(wide, r, &mut { tmax }, &mut leaf);
         leaf.hit
     }
 

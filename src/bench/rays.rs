@@ -2,9 +2,9 @@
 //! any clock starts and traced in parallel chunks, so a figure counts traversal and
 //! intersection only; BVH build times; and the batches written out for another ray tracer.
 
-use crate::accel::{Accel, Vertices};
+use crate::accel::{Accel, NodeTest, Vertices};
 use crate::geometry::{Primitive, Ray, bounds_of};
-use crate::isa::Isa;
+use crate::isa::{Isa, Kernel};
 use crate::render::{self, Options};
 use crate::sampler::{Sampler, SamplerKind};
 use crate::sampling::sample_cosine_hemisphere;
@@ -98,33 +98,36 @@ pub fn trace_rays(accel: &Accel, rays: &[Ray], shadow: bool, threads: usize, rep
         hits = pool.install(|| {
             // One chunk a job, as render.rs splits its tiles and for its reason: in bigger pieces,
             // a thread that ended its own waited on the other's.
-            rays.par_chunks(4096)
-                .with_max_len(1)
-                .map(|chunk| {
-                    // Compiled for the instruction set a render takes (`Isa::run`), so that the
-                    // rays are traced by the code that traces a render's. A loop, not an
-                    // iterator's filter and count, which LLVM may leave out of line, and so
-                    // compiled for the baseline.
-                    isa.run(
-                        #[inline(always)]
-                        || {
-                            let mut hits = 0;
-                            for r in chunk {
-                                hits += if shadow {
-                                    accel.occluded(r.o, r.d, r.tmax)
-                                } else {
-                                    accel.intersect(r.o, r.d, r.tmax).is_some()
-                                } as usize;
-                            }
-                            hits
-                        },
-                    )
-                })
-                .sum()
+            rays.par_chunks(4096).with_max_len(1).map(|chunk| isa.run(CountHits { accel, rays: chunk, shadow })).sum()
         });
         best = best.min(start.elapsed().as_secs_f64());
     }
     Ok(RayRate { rays: rays.len(), hits, mrays_per_second: rays.len() as f64 / best / 1e6 })
+}
+
+/// How many of `rays` hit something, traced as a render traces them: compiled for its
+/// instruction set, with its node test (`Isa::run`). A loop, not an iterator's filter and
+/// count, which LLVM may leave out of line, and so compiled for the baseline.
+struct CountHits<'a> {
+    accel: &'a Accel,
+    rays: &'a [Ray],
+    shadow: bool,
+}
+
+impl Kernel for CountHits<'_> {
+    type Output = usize;
+    #[inline(always)]
+    fn run(self, wide: impl NodeTest) -> usize {
+        let mut hits = 0;
+        for r in self.rays {
+            hits += if self.shadow {
+                self.accel.occluded_with(wide, r.o, r.d, r.tmax)
+            } else {
+                self.accel.intersect_with(wide, r.o, r.d, r.tmax).is_some()
+            } as usize;
+        }
+        hits
+    }
 }
 
 /// Seconds to build the BVH over `primitives` (the triangles among them with `vertices`) on

@@ -1,10 +1,10 @@
 //! A render's time split into its tracing and the rest, behind `cargo bench --bench split`.
 
-use crate::accel::Accel;
+use crate::accel::{Accel, NodeTest};
 use crate::film::Tile;
 use crate::geometry::Ray;
-use crate::integrator::Tracer;
-use crate::isa::Isa;
+use crate::integrator::{Tracer, Wide};
+use crate::isa::{Isa, Kernel};
 use crate::render;
 use crate::scene::Scene;
 use crate::wave::Wave;
@@ -61,6 +61,40 @@ fn render_samples(scene: &Scene, tracer: &impl Tracer) {
     }
 }
 
+/// `render_samples` as a render takes them: compiled for its instruction set, with its node
+/// test (`Isa::run`).
+struct Render<'a> {
+    scene: &'a Scene,
+}
+
+impl Kernel for Render<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self, wide: impl NodeTest) {
+        render_samples(self.scene, &Wide { accel: &self.scene.accel, wide });
+    }
+}
+
+/// A render's rays traced again, in its order, as it traced them.
+struct Replay<'a> {
+    accel: &'a Accel,
+    rays: &'a [(Ray, bool)],
+}
+
+impl Kernel for Replay<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self, wide: impl NodeTest) {
+        for &(r, shadow) in self.rays {
+            if shadow {
+                std::hint::black_box(self.accel.occluded_with(wide, r.o, r.d, r.tmax));
+            } else {
+                std::hint::black_box(self.accel.intersect_with(wide, r.o, r.d, r.tmax));
+            }
+        }
+    }
+}
+
 /// Splits a 1-thread render of `scene` into tracing and the rest (`TracingSplit`). The
 /// render and the replay alternate, so that the machine's drift falls on both alike.
 pub fn tracing_split(scene: &Scene, repeats: u32) -> Result<TracingSplit> {
@@ -76,26 +110,8 @@ pub fn tracing_split(scene: &Scene, repeats: u32) -> Result<TracingSplit> {
     };
     let (mut render_seconds, mut tracing_seconds) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats.max(1) {
-        render_seconds = render_seconds.min(seconds(&|| {
-            isa.run(
-                #[inline(always)]
-                || render_samples(scene, &scene.accel),
-            )
-        }));
-        tracing_seconds = tracing_seconds.min(seconds(&|| {
-            isa.run(
-                #[inline(always)]
-                || {
-                    for &(r, shadow) in &rays {
-                        if shadow {
-                            std::hint::black_box(scene.accel.occluded(r.o, r.d, r.tmax));
-                        } else {
-                            std::hint::black_box(scene.accel.intersect(r.o, r.d, r.tmax));
-                        }
-                    }
-                },
-            )
-        }));
+        render_seconds = render_seconds.min(seconds(&|| isa.run(Render { scene })));
+        tracing_seconds = tracing_seconds.min(seconds(&|| isa.run(Replay { accel: &scene.accel, rays: &rays })));
     }
     Ok(TracingSplit {
         rays: rays.len(),
