@@ -203,26 +203,30 @@ impl TestRay {
 pub struct Shear {
     /// (sx, sy, sz) of the paper, in the permuted axes.
     pub(crate) s: Vec3A,
-    /// The permutation (kx, ky, kz): `intersect_triangle` dispatches on it to a copy with
-    /// constant indices, `Triangle4` indexes its lanes with it at run time.
-    pub(crate) axes: [u8; 3],
+    /// The permutation (kx, ky, kz), as its row of `Shear::AXES`: `intersect_triangle` and
+    /// `Triangle4` dispatch on it to a copy with constant indices. A row number, not the
+    /// triple, so that the dispatch is one jump through a table where matching the triple
+    /// compared its bytes arm by arm (~8 instructions a triangle packet).
+    pub(crate) case: u8,
 }
 
 impl Shear {
+    /// The permutations (kx, ky, kz), by kz and the sign of d[kz] (kx and ky swapped when it
+    /// is negative, to keep the winding); `case` numbers them in this order.
+    pub(crate) const AXES: [[u8; 3]; 6] = [[1, 2, 0], [2, 1, 0], [2, 0, 1], [0, 2, 1], [0, 1, 2], [1, 0, 2]];
+
     #[inline]
     pub fn new(ray: &TestRay) -> Self {
-        // (kx, ky, kz) from a table by kz and the sign of d[kz] (kx and ky swapped when it is
-        // negative, to keep the winding): no modulo, swap or branch on the sign, and the
+        // The permutation from the table: no modulo, swap or branch on the sign, and the
         // direction's components read from an array (1.6 % of a bunny render's instructions).
-        const AXES: [[u8; 3]; 6] = [[1, 2, 0], [2, 1, 0], [2, 0, 1], [0, 2, 1], [0, 1, 2], [1, 0, 2]];
         let d = Vec3::from(ray.d);
         let kz = d.abs().max_position();
         let v = d.to_array();
-        let axes = AXES[2 * kz + usize::from(v[kz] < 0.0)];
-        let [kx, ky, kz] = axes.map(usize::from);
+        let case = 2 * kz + usize::from(v[kz] < 0.0);
+        let [kx, ky, kz] = Self::AXES[case].map(usize::from);
         // One vector division for the three, each lane rounded as a scalar one.
         let s = Vec3A::new(v[kx], v[ky], 1.0) / Vec3A::splat(v[kz]);
-        Shear { s, axes }
+        Shear { s, case: case as u8 }
     }
 }
 
@@ -240,12 +244,13 @@ pub struct TriangleHit {
 #[inline]
 pub fn intersect_triangle(v: [Vec3; 3], ray: &TestRay, shear: &Shear) -> Option<TriangleHit> {
     // One monomorphised copy per permutation, so every axis index below is a constant.
-    match shear.axes {
-        [1, 2, 0] => woop::<1, 2, 0>(v, ray, shear),
-        [2, 1, 0] => woop::<2, 1, 0>(v, ray, shear),
-        [2, 0, 1] => woop::<2, 0, 1>(v, ray, shear),
-        [0, 2, 1] => woop::<0, 2, 1>(v, ray, shear),
-        [0, 1, 2] => woop::<0, 1, 2>(v, ray, shear),
+    // The arms in `Shear::AXES`'s order.
+    match shear.case {
+        0 => woop::<1, 2, 0>(v, ray, shear),
+        1 => woop::<2, 1, 0>(v, ray, shear),
+        2 => woop::<2, 0, 1>(v, ray, shear),
+        3 => woop::<0, 2, 1>(v, ray, shear),
+        4 => woop::<0, 1, 2>(v, ray, shear),
         _ => woop::<1, 0, 2>(v, ray, shear),
     }
 }

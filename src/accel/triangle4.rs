@@ -62,12 +62,13 @@ impl Triangle4 {
         // One copy per axis permutation, as `intersect_triangle` has, so that the gathered
         // coordinates stay in registers: indexed by run-time axes they went through the stack,
         // and the test took 329 instructions a call on the closed Cornell box.
-        match shear.axes {
-            [1, 2, 0] => self.woop::<1, 2, 0>(positions, ray, shear, tmax),
-            [2, 1, 0] => self.woop::<2, 1, 0>(positions, ray, shear, tmax),
-            [2, 0, 1] => self.woop::<2, 0, 1>(positions, ray, shear, tmax),
-            [0, 2, 1] => self.woop::<0, 2, 1>(positions, ray, shear, tmax),
-            [0, 1, 2] => self.woop::<0, 1, 2>(positions, ray, shear, tmax),
+        // The arms in `Shear::AXES`'s order.
+        match shear.case {
+            0 => self.woop::<1, 2, 0>(positions, ray, shear, tmax),
+            1 => self.woop::<2, 1, 0>(positions, ray, shear, tmax),
+            2 => self.woop::<2, 0, 1>(positions, ray, shear, tmax),
+            3 => self.woop::<0, 2, 1>(positions, ray, shear, tmax),
+            4 => self.woop::<0, 1, 2>(positions, ray, shear, tmax),
             _ => self.woop::<1, 0, 2>(positions, ray, shear, tmax),
         }
     }
