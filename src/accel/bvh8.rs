@@ -62,13 +62,37 @@ impl BoxRay {
         let d = Vec3A::from(d);
         let r = Vec3A::ONE / d;
         let inv = Vec3A::select(r.is_finite_mask(), r, Vec3A::splat(f32::MAX).copysign(d));
-        // The sign bits pick lower or upper bounds per axis, without a branch or a modulo.
-        let negative = inv.cmplt(Vec3A::ZERO).bitmask() as usize;
-        let (ux, uy, uz) = (3 * (negative & 1), 3 * (negative >> 1 & 1), 3 * (negative >> 2 & 1));
-        let (near, far) = ([ux, 1 + uy, 2 + uz], [3 - ux, 4 - uy, 5 - uz]);
+        // The sign bits pick lower or upper bounds per axis, from a table by octant: computed
+        // per ray, the six indices were 2 % of the closed room's instructions.
+        let Bounds { near, far } = OCTANT_BOUNDS[inv.cmplt(Vec3A::ZERO).bitmask() as usize];
         BoxRay { o: o.to_array().map(Vec4::splat), inv: inv.to_array().map(Vec4::splat), near, far }
     }
 }
+
+/// The bound arrays (`Node::bounds`' order) a ray meets first and last per axis.
+#[derive(Clone, Copy)]
+struct Bounds {
+    near: [usize; 3],
+    far: [usize; 3],
+}
+
+/// `Bounds` by octant: bit a of the index set where the direction's axis a is negative, whose
+/// ray meets the upper bound (array 3 + a) first.
+const OCTANT_BOUNDS: [Bounds; 8] = {
+    let mut table = [Bounds { near: [0; 3], far: [0; 3] }; 8];
+    let mut octant = 0;
+    while octant < 8 {
+        let mut axis = 0;
+        while axis < 3 {
+            let upper = 3 * (octant >> axis & 1);
+            table[octant].near[axis] = axis + upper;
+            table[octant].far[axis] = axis + 3 - upper;
+            axis += 1;
+        }
+        octant += 1;
+    }
+    table
+};
 
 /// Slack on the far distance so that rounding in the slab test never culls a box the ray
 /// touches (pbrt-v4's 1 + 2γ₃).
@@ -235,4 +259,35 @@ pub(super) fn leaf_code(first: usize, size: usize) -> u32 {
     // Below 2^28 - 1, so that no leaf of 8 reads as `EMPTY`.
     debug_assert!(first < (1 << 28) - 1 && (1..=LEAF_MAX).contains(&size));
     LEAF | ((size as u32 - 1) << 28) | first as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ray meets a box's lower bound first along an axis it travels up, and its upper bound
+    /// first along one it travels down (−0 included, whose reciprocal is −∞, clamped to
+    /// −f32::MAX), in every octant.
+    #[test]
+    fn each_octant_meets_the_near_bounds_first() {
+        for octant in 0..8 {
+            for zero in [false, true] {
+                let component = |axis: usize| {
+                    let down = octant >> axis & 1 == 1;
+                    match (zero, down) {
+                        (true, true) => -0.0,
+                        (true, false) => 0.0,
+                        (false, true) => -0.5,
+                        (false, false) => 0.5,
+                    }
+                };
+                let r = BoxRay::new(Vec3::ZERO, Vec3::new(component(0), component(1), component(2)));
+                for axis in 0..3 {
+                    let down = octant >> axis & 1 == 1;
+                    let (near, far) = if down { (3 + axis, axis) } else { (axis, 3 + axis) };
+                    assert_eq!((r.near[axis], r.far[axis]), (near, far), "octant {octant}, axis {axis}, zero {zero}");
+                }
+            }
+        }
+    }
 }
