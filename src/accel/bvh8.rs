@@ -45,6 +45,9 @@ pub(super) struct Bvh8 {
     pub(super) root: u32,
     /// Stack entries traversal may need: `WIDTH - 1` per level below the root.
     pub(super) stack_needed: usize,
+    /// For a tree that is one small leaf, as a scene's light quad is: its box in slot 0 of a
+    /// node that a ray must enter before the leaf is tested (`guard_small_leaf`).
+    pub(super) guard: Option<Box<Node>>,
 }
 
 /// A ray prepared for box tests: reciprocal direction (finite, so 0·∞ never makes a NaN) and,
@@ -149,7 +152,7 @@ impl Node {
 
 impl Bvh8 {
     pub(super) fn empty() -> Self {
-        Bvh8 { nodes: Vec::new(), root: EMPTY, stack_needed: 0 }
+        Bvh8 { nodes: Vec::new(), root: EMPTY, stack_needed: 0, guard: None }
     }
 
     /// Walks the nodes `r` enters within its (0, tmax), nearest child first, each tested by
@@ -158,6 +161,13 @@ impl Bvh8 {
     #[inline(always)]
     pub(super) fn traverse(&self, wide: impl NodeTest, r: &BoxRay, tmax: &mut f32, leaf: &mut impl Leaf) {
         if self.root == EMPTY {
+            return;
+        }
+        if self.root & LEAF != 0 {
+            // A tree that is one leaf needs no stack; a small one is behind its box.
+            if self.guard.as_ref().is_none_or(|guard| wide.test(guard, r, *tmax).0 != 0) {
+                leaf.visit(self.root, tmax);
+            }
             return;
         }
         // Entries are written before they are read (`top` counts them), so the stack need not
@@ -227,7 +237,26 @@ impl Bvh8 {
     }
 
     pub(super) fn memory_bytes(&self) -> usize {
-        std::mem::size_of_val(self.nodes.as_slice())
+        std::mem::size_of_val(self.nodes.as_slice()) + self.guard.as_ref().map_or(0, |_| size_of::<Node>())
+    }
+
+    /// Puts a tree that is one leaf behind a box test when its box (`leaf_box`) is small
+    /// beside the scene's (`scene_box`): a light quad under a room's ceiling or above a mesh,
+    /// a leaf every ray tested, where most rays miss its box. A ray enters a box with odds in
+    /// proportion to its area (the surface area heuristic's assumption); one box test costs
+    /// about half a packet's, so below half the scene's area the test saves more than it
+    /// costs. A room of quads that is its own scene keeps testing its leaf at once.
+    pub(super) fn guard_small_leaf(&mut self, leaf_box: Aabb, scene_box: Aabb) {
+        if self.root == EMPTY || self.root & LEAF == 0 || leaf_box.half_area() >= 0.5 * scene_box.half_area() {
+            return;
+        }
+        let mut guard = Node::empty();
+        for k in 0..3 {
+            *guard.bound_mut(k, 0) = leaf_box.min[k];
+            *guard.bound_mut(3 + k, 0) = leaf_box.max[k];
+        }
+        guard.child[0] = self.root;
+        self.guard = Some(Box::new(guard));
     }
 }
 

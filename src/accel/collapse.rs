@@ -65,7 +65,7 @@ impl Bvh8 {
             leaf(&gathered)
         };
         if small_enough(0) {
-            return Bvh8 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0 };
+            return Bvh8 { nodes: Vec::new(), root: make_leaf(&[0], &mut leaf), stack_needed: 0, guard: None };
         }
         // Small subtrees side by side share a leaf (first fit, largest first) when the union's
         // area is at most `merge_area` times the sum of theirs.
@@ -146,7 +146,7 @@ impl Bvh8 {
             // Children still to build link themselves in when they are popped.
             nodes.push(node);
         }
-        Bvh8 { nodes, root: 0, stack_needed: (WIDTH - 1) * depth_max + 1 }
+        Bvh8 { nodes, root: 0, stack_needed: (WIDTH - 1) * depth_max + 1, guard: None }
     }
 
     /// The surface area heuristic's cost of a ray that enters the root's box, in tests of four

@@ -180,6 +180,15 @@ impl Accel {
             leaf_code(first, leaf.len())
         });
         let analytic_group = order[analytic_from as usize..].iter().map(|&i| groups[i as usize]).collect();
+        let (mut triangles, mut quads, mut shapes) = (triangles, quads, shapes);
+        let box_of = |range: std::ops::Range<usize>| {
+            let (lo, hi) = geometry::bounds_of(order[range].iter().map(|&i| primitives[i as usize]));
+            Aabb::new(lo.into(), hi.into())
+        };
+        let scene_box = box_of(0..order.len());
+        triangles.bvh.guard_small_leaf(box_of(0..quads_from as usize), scene_box);
+        quads.bvh.guard_small_leaf(box_of(quads_from as usize..analytic_from as usize), scene_box);
+        shapes.guard_small_leaf(box_of(analytic_from as usize..order.len()), scene_box);
         let build_seconds = start.elapsed().as_secs_f64();
         let accel =
             Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds };
@@ -417,6 +426,33 @@ mod tests {
             })
             .count();
         assert_eq!(walls, 6, "{root:?}");
+    }
+
+    /// A light quad above a mesh is a tree of one small leaf, tested only by rays that enter
+    /// its box, and still found by those that aim at it; the Cornell box's quads, which are
+    /// its whole scene, are tested at once. (Broken on purpose, the guard's box shrunk to
+    /// its lower corner, the ray at the light misses it and this fails.)
+    #[test]
+    fn a_small_lone_leaf_is_behind_its_box_and_a_room_is_not() {
+        let load = |name: &str| {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bench").join(name);
+            crate::scene::Scene::load(&path, &Default::default()).unwrap()
+        };
+        let scene = load("bunny-ground.toml");
+        let accel = &scene.accel;
+        assert!(accel.quads.bvh.guard.is_some(), "the light quad is guarded");
+        // The light, as the scene placed it (about the camera), faces down.
+        let Some(Primitive::Quad { corner, edge1, edge2 }) =
+            accel.primitives().find(|p| matches!(p, Primitive::Quad { .. }))
+        else {
+            panic!("bunny-ground has a quad light")
+        };
+        let below = corner + 0.3 * edge1 + 0.6 * edge2 - 2.0 * Vec3::Y;
+        let up = accel.intersect(below, Vec3::Y, f32::INFINITY).unwrap();
+        assert!(matches!(up.slot, Slot::Quad { .. }) && (up.t - 2.0).abs() < 1e-5, "{up:?}");
+        assert!(accel.occluded(below, Vec3::Y, 2.5));
+        assert!(accel.intersect(below + 1.5 * edge1, Vec3::Y, f32::INFINITY).is_none(), "beside the light");
+        assert!(load("cornell.toml").accel.quads.bvh.guard.is_none(), "the room is its scene");
     }
 
     /// A ground much wider than a mesh must not coarsen the mesh's tree: the bunny's packets
