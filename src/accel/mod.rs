@@ -157,7 +157,7 @@ impl Accel {
         assert_eq!(index.len(), vertices.index.len(), "one vertex triple per triangle");
         let n = vertices.positions.len();
         assert!(vertices.index.iter().flatten().all(|&i| (i as usize) < n), "vertex indices within the positions");
-        let triangles = Packed::build(primitives, groups, &index, &vertices.index, vertices.positions, &mut order);
+        let mut triangles = Packed::build(primitives, groups, &index, &vertices.index, vertices.positions, &mut order);
         let quads_from = order.len() as u32;
         let (index, data): (Vec<u32>, Vec<[Vec3; 3]>) = (primitives.iter().enumerate())
             .filter_map(|(i, p)| {
@@ -168,27 +168,32 @@ impl Accel {
                 }
             })
             .unzip();
-        let quads = Packed::build(primitives, groups, &index, &data, Vec::new(), &mut order);
+        let mut quads = Packed::build(primitives, groups, &index, &data, Vec::new(), &mut order);
         let analytic_from = order.len() as u32;
         let index = of_kind(|p| matches!(p, Primitive::Sphere { .. } | Primitive::Cylinder { .. }));
         let others: Vec<Primitive> = index.iter().map(|&i| primitives[i as usize]).collect();
         let mut analytic = Vec::with_capacity(others.len());
-        let shapes = Bvh8::collapse(&build_bvh2(&others), SHAPE_LEAF_SIZE, 1.0, |leaf| {
+        let mut shapes = Bvh8::collapse(&build_bvh2(&others), SHAPE_LEAF_SIZE, 1.0, |leaf| {
             let first = analytic.len();
             analytic.extend(leaf.iter().map(|&i| others[i as usize]));
             order.extend(leaf.iter().map(|&i| index[i as usize]));
             leaf_code(first, leaf.len())
         });
         let analytic_group = order[analytic_from as usize..].iter().map(|&i| groups[i as usize]).collect();
-        let (mut triangles, mut quads, mut shapes) = (triangles, quads, shapes);
+        // Each kind's box, and the scene's as their union: one pass over the primitives.
         let box_of = |range: std::ops::Range<usize>| {
             let (lo, hi) = geometry::bounds_of(order[range].iter().map(|&i| primitives[i as usize]));
             Aabb::new(lo.into(), hi.into())
         };
-        let scene_box = box_of(0..order.len());
-        triangles.bvh.guard_small_leaf(box_of(0..quads_from as usize), scene_box);
-        quads.bvh.guard_small_leaf(box_of(quads_from as usize..analytic_from as usize), scene_box);
-        shapes.guard_small_leaf(box_of(analytic_from as usize..order.len()), scene_box);
+        let kind_boxes = [
+            box_of(0..quads_from as usize),
+            box_of(quads_from as usize..analytic_from as usize),
+            box_of(analytic_from as usize..order.len()),
+        ];
+        let scene_box = kind_boxes.iter().fold(Aabb::empty(), |a, b| a.union(b));
+        triangles.bvh.guard_small_leaf(kind_boxes[0], scene_box);
+        quads.bvh.guard_small_leaf(kind_boxes[1], scene_box);
+        shapes.guard_small_leaf(kind_boxes[2], scene_box);
         let build_seconds = start.elapsed().as_secs_f64();
         let accel =
             Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds };
