@@ -95,10 +95,10 @@ impl<W: NodeTest> Tracer for Wide<'_, W> {
 pub struct Path {
     pub o: Vec3,
     pub d: Vec3,
-    beta: Vec3,
+    pub(crate) beta: Vec3,
     /// The density with which the last BRDF sample chose `d`, and where it left from.
-    brdf_pdf: f32,
-    from: Vec3,
+    pub(crate) brdf_pdf: f32,
+    pub(crate) from: Vec3,
     pub out: PathSample,
 }
 

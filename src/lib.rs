@@ -2,8 +2,9 @@
 //!
 //! Modules follow the data flow: [`scene`] (files, OBJ/MTL, settings) → [`geometry`] and
 //! [`accel`] (primitives in 8-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using
-//! [`brdf`], [`lights`] with [`distribution`], [`sampler`] and [`sampling`]) → [`render`]
-//! (tiles, passes) → [`film`] → [`image`] → [`output`] (EXR, PNG) → [`parts`] (sample ranges
+//! [`brdf`], [`lights`] with [`distribution`], [`sampler`] and [`sampling`]) → [`wave`] (a
+//! tile's paths a stage at a time, the diffuse interactions eight at a time in [`diffuse`]'s
+//! [`lanes`]) → [`render`] (tiles, passes) → [`film`] → [`image`] → [`output`] (EXR, PNG) → [`parts`] (sample ranges
 //! merged, renders resumed).
 //!
 //! Beside them, reading renders back: [`compare`] (statistics against a reference),
@@ -22,6 +23,7 @@ pub mod bench;
 pub mod brdf;
 pub mod compare;
 pub mod converge;
+pub mod diffuse;
 pub mod distribution;
 pub mod figures;
 pub mod film;
@@ -29,6 +31,7 @@ pub mod geometry;
 pub mod image;
 pub mod integrator;
 pub mod isa;
+pub mod lanes;
 pub mod lights;
 pub mod output;
 pub mod parts;

@@ -21,9 +21,9 @@ pub struct AreaLight {
     pub shape: Primitive,
     pub radiance: Vec3,
     /// The unit normal it emits along, its area, and the offset of a surface point on it.
-    ng: Vec3,
-    area: f32,
-    offset: f32,
+    pub(crate) ng: Vec3,
+    pub(crate) area: f32,
+    pub(crate) offset: f32,
 }
 
 impl AreaLight {
@@ -181,6 +181,13 @@ impl LightSample {
     }
 }
 
+/// A light picked for a light sample (`Lights::pick`): the probability of the pick, and the
+/// number to sample it with (`u.x` rescaled to the light's share of [0, 1), and `u.y`).
+pub(crate) enum Pick<'a> {
+    Area { light: &'a AreaLight, u: Vec2, pdf: f32 },
+    Environment { u: Vec2, pdf: f32 },
+}
+
 pub struct Lights {
     pub area: Vec<AreaLight>,
     pub environment: Option<Environment>,
@@ -221,7 +228,7 @@ impl Lights {
         !self.is_empty() && !matches!(&self.environment, Some(Environment::Constant(l)) if *l != Vec3::ZERO)
     }
 
-    fn light_of(&self, prim: u32) -> Option<usize> {
+    pub(crate) fn light_of(&self, prim: u32) -> Option<usize> {
         let at = self.light_of_primitive.binary_search_by_key(&prim, |&(p, _)| p).ok()?;
         Some(self.light_of_primitive[at].1 as usize)
     }
@@ -256,6 +263,19 @@ impl Lights {
         }
     }
 
+    /// The light `sample` takes with `u`, picked by power with `u.x`; none without lights.
+    #[inline(always)]
+    pub(crate) fn pick(&self, u: Vec2) -> Option<Pick<'_>> {
+        let pick = self.pick.as_ref()?;
+        let Bin { index: i, u: rescaled } = pick.sample_discrete(u.x);
+        let u = Vec2::new(rescaled, u.y);
+        let pdf = pick.discrete_pdf(i);
+        Some(match self.area.get(i) {
+            Some(light) => Pick::Area { light, u, pdf },
+            None => Pick::Environment { u, pdf },
+        })
+    }
+
     /// Picks a light by power with `u.x` and a point on it with (u.x rescaled to the light's
     /// share of [0, 1), u.y), as seen from `p`. One 2D number for both (Mitsuba's sample
     /// reuse): a number of its own for the pick left each light a random subset of a pixel's
@@ -264,22 +284,20 @@ impl Lights {
     // Inlined into the path loop (integrator.rs says why).
     #[inline(always)]
     pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
-        let pick = self.pick.as_ref()?;
-        let Bin { index: i, u: rescaled } = pick.sample_discrete(u.x);
-        let u = Vec2::new(rescaled, u.y);
-        let pick_pdf = pick.discrete_pdf(i);
-        if i == self.area.len() {
-            let Some(Environment::Map(m)) = &self.environment else { return None };
-            let EnvironmentSample { wi, pdf } = m.sample(u);
-            return (pdf > 0.0).then(|| LightSample {
-                wi,
-                point: None,
-                radiance: m.radiance(wi),
-                pdf: pick_pdf * pdf,
-                offset: 0.0,
-            });
-        }
-        let light = &self.area[i];
+        let (light, u, pick_pdf) = match self.pick(u)? {
+            Pick::Area { light, u, pdf } => (light, u, pdf),
+            Pick::Environment { u, pdf: pick_pdf } => {
+                let Some(Environment::Map(m)) = &self.environment else { return None };
+                let EnvironmentSample { wi, pdf } = m.sample(u);
+                return (pdf > 0.0).then(|| LightSample {
+                    wi,
+                    point: None,
+                    radiance: m.radiance(wi),
+                    pdf: pick_pdf * pdf,
+                    offset: 0.0,
+                });
+            }
+        };
         let q = light.sample_point(u);
         let to = q - p;
         let d2 = to.length_squared();

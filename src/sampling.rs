@@ -2,6 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, FRAC_PI_4};
+use std::ops::{Add, Mul, Sub};
 
 /// The largest f32 below 1: a number rescaled into [0, 1) that rounds up to 1 is kept at it.
 pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
@@ -29,10 +30,16 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
 /// (Moshier; within about an ulp there), inline where libm's `sincosf` reduces any argument
 /// and is a call: that call was 1.8 % of a bunny render's time (docs/steps.md).
 #[inline(always)]
-fn sin_cos_quarter(a: f32) -> (f32, f32) {
+/// Generic over the number type so that the lanes of `crate::lanes::F8` evaluate the same
+/// polynomials, operation for operation.
+pub(crate) fn sin_cos_quarter<T>(a: T) -> (T, T)
+where
+    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T> + From<f32>,
+{
+    let k = T::from;
     let z = a * a;
-    let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * a + a;
-    let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    let s = ((k(-1.951_529_6e-4) * z + k(8.332_161e-3)) * z - k(1.666_665_5e-1)) * z * a + a;
+    let c = ((k(2.443_315_7e-5) * z - k(1.388_731_6e-3)) * z + k(4.166_664_6e-2)) * z * z - k(0.5) * z + k(1.0);
     (s, c)
 }
 

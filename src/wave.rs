@@ -7,6 +7,7 @@
 //! per instruction.
 
 use crate::accel::Intersection;
+use crate::diffuse::Diffuse8;
 use crate::film::{AovSums, PixelSums, Tile};
 use crate::integrator::{Numbers, Path, Shadow, Tracer, pixel_number};
 use crate::sampler::{LANES, SampleSamplers, Sampler};
@@ -30,6 +31,7 @@ pub struct Wave {
     light: Vec<Vec2>,
     brdf: Vec<Vec2>,
     roulette: Vec<f32>,
+    diffuse: Diffuse8,
 }
 
 impl Wave {
@@ -79,9 +81,12 @@ impl Wave {
                     self.roulette.push(self.samplers[i as usize].get1());
                 }
             }
-            // Interactions.
+            // Interactions: the diffuse ones eight at a time (`Diffuse8`), the rest path by
+            // path. The order in which paths join `next` and `shadows` changes nothing: each
+            // draws from its own sampler and adds to its own pixel.
             self.shadows.clear();
             self.next.clear();
+            let diffuse = &mut self.diffuse;
             for (n, (&i, &isect)) in self.live.iter().zip(&self.hits).enumerate() {
                 let u = if drawn {
                     Numbers {
@@ -92,6 +97,15 @@ impl Wave {
                 } else {
                     Numbers::default()
                 };
+                if drawn
+                    && let Some(isect) = &isect
+                    && diffuse.push(scene, i, &self.paths[i as usize], isect, u)
+                {
+                    if diffuse.is_full() {
+                        diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+                    }
+                    continue;
+                }
                 let step = self.paths[i as usize].interact(scene, isect, depth, u);
                 if let Some(shadow) = step.shadow {
                     self.shadows.push((i, shadow));
@@ -100,6 +114,7 @@ impl Wave {
                     self.next.push(i);
                 }
             }
+            diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
             // Shadow rays.
             for &(i, Shadow { ray, contribution }) in &self.shadows {
                 if !tracer.occluded(ray.o, ray.d, ray.tmax) {

@@ -94,6 +94,15 @@ pub struct Intersection {
     uv: Vec2,
 }
 
+impl Intersection {
+    /// The surface coordinates the test found (`Hit::uv`); zero for spheres and cylinders,
+    /// whose hits recompute theirs.
+    #[inline(always)]
+    pub fn uv(&self) -> Vec2 {
+        self.uv
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Slot {
     Triangle { packet: u32, lane: u8 },
@@ -275,6 +284,18 @@ impl Accel {
             ),
             Slot::Quad { packet, lane } => self.quads.packets[packet as usize].hit(lane as usize, isect.uv),
             Slot::Analytic(i) => self.analytic[i as usize].hit(o, d, isect.t),
+        }
+    }
+
+    /// The vertices of the triangle an intersection found, as `hit` reads them; none for
+    /// other shapes.
+    #[inline(always)]
+    pub fn triangle(&self, isect: &Intersection) -> Option<[Vec3; 3]> {
+        match isect.slot {
+            Slot::Triangle { packet, lane } => {
+                Some(self.triangles.packets[packet as usize].triangle(&self.triangles.positions, lane as usize))
+            }
+            _ => None,
         }
     }
 

@@ -3,8 +3,10 @@
 //! the bit: the same numbers drawn, the same rays, the same sums. Checked on scenes that
 //! reach every branch of an interaction: analytic shapes under glossy and brushed lobes and
 //! a sky (the default scene), a closed room of triangles with no environment, a mesh on a
-//! ground of two triangles under a sky, roulette and clamping, and a textured mesh lit by an
-//! environment map.
+//! ground of two triangles under a sky, roulette and clamping, a textured mesh lit by an
+//! environment map, and a mesh with vertex normals under an emitting OBJ triangle and a quad
+//! light, with roulette (the diffuse interactions the wave takes eight at a time,
+//! `lobe::diffuse`, reach each of their branches there).
 
 use super::temp_dir;
 use lobe::film::{AovSums, PixelSums};
@@ -110,4 +112,59 @@ fn the_wave_renders_what_the_one_path_loop_traces() {
         assert_wave_is_trace(&format!("{file} {defines:?}"), &scene);
     }
     assert_wave_is_trace("textured quad under an environment map", &textured_scene_in_an_environment_map());
+    assert_wave_is_trace("smooth mesh under a triangle and a quad light", &smooth_mesh_under_two_lights());
+}
+
+/// A tent of four Lambert triangles with vertex normals, bent so that some shading normals
+/// face away from rays, on a floor of two, lit by an emitting OBJ triangle (`Ke`) and a quad
+/// light, with roulette from the first interaction on.
+fn smooth_mesh_under_two_lights() -> Scene {
+    let dir = temp_dir("wave-smooth");
+    std::fs::write(
+        dir.join("tent.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv 0 0.8 0\n\
+         vn -0.9 0.3 -0.3\nvn 0.9 0.3 -0.3\nvn 0.3 0.3 0.9\nvn -0.3 -0.2 0.9\nvn 0 1 0\n\
+         f 1//1 2//2 5//5\nf 2//2 3//3 5//5\nf 3//3 4//4 5//5\nf 4//4 1//1 5//5\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("floor.obj"), "v -3 0 -3\nv 3 0 -3\nv 3 0 3\nv -3 0 3\nf 1 3 2\nf 1 4 3\n").unwrap();
+    std::fs::write(
+        dir.join("light.obj"),
+        "mtllib light.mtl\nusemtl glow\nv -0.5 2 0.5\nv 0.5 2 0.5\nv 0 2 -0.5\nf 1 3 2\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("light.mtl"), "newmtl glow\nKd 0 0 0\nKe 6 5 4\n").unwrap();
+    let text = r#"
+[camera]
+position = [0.3, 1.6, 3.0]
+look_at = [0.0, 0.3, 0.0]
+fov_y = 60.0
+[film]
+width = 20
+height = 20
+[render]
+spp = 3
+rr_depth = 1
+[materials.white]
+type = "lambert"
+rd = [0.7, 0.6, 0.5]
+[[shapes]]
+type = "mesh"
+file = "tent.obj"
+material = "white"
+[[shapes]]
+type = "mesh"
+file = "floor.obj"
+material = "white"
+[[shapes]]
+type = "mesh"
+file = "light.obj"
+[[lights]]
+type = "quad"
+corner = [1.0, 1.5, -1.0]
+edge1 = [0.5, 0.0, 0.0]
+edge2 = [0.0, 0.0, 0.5]
+radiance = [3.0, 3.0, 3.0]
+"#;
+    Scene::parse(text, &dir.join("s.toml"), &Overrides::default()).unwrap_or_else(|e| panic!("{e:#}"))
 }
