@@ -67,6 +67,10 @@ impl Distribution1D {
 
     /// The bin holding `u` and `u`'s position within it.
     pub fn sample_discrete(&self, u: f32) -> Bin {
+        if self.len() == 1 {
+            // One bin, [0, 1): the search and the division by its width 1 change nothing.
+            return Bin { index: 0, u: u.clamp(0.0, crate::sampling::ONE_MINUS_EPSILON) };
+        }
         let i = self.cdf.partition_point(|&c| c <= u).saturating_sub(1).min(self.len() - 1);
         let width = self.cdf[i + 1] - self.cdf[i];
         let remapped =
@@ -136,6 +140,20 @@ mod tests {
         assert_eq!(i, 2);
         assert!((x - (2.0 + 0.5) / 3.0).abs() < 1e-6);
         assert!((d.pdf(2) - 2.25).abs() < 1e-6);
+    }
+
+    /// One bin (a scene's one light) hands its number on as it came, as the search and the
+    /// division by the bin's width 1 would: the scenes of one light keep their bits.
+    #[test]
+    fn one_bin_hands_its_number_on() {
+        for weight in [0.0, 1.0, 3.7e-3, 2.5e8] {
+            let d = Distribution1D::new(vec![weight]);
+            assert_eq!(d.discrete_pdf(0), 1.0, "{weight}");
+            for k in 0..=1024 {
+                let u = (k as f32 / 1024.0).min(crate::sampling::ONE_MINUS_EPSILON);
+                assert_eq!(d.sample_discrete(u), Bin { index: 0, u }, "{weight}, {u}");
+            }
+        }
     }
 
     #[test]
