@@ -5,7 +5,7 @@ use super::build_bvh2;
 use super::bvh8::{BoxRay, Bvh8, LEAF_MAX, Leaf, leaf_code, leaf_range};
 use super::wide::NodeTest;
 use crate::geometry::{self, Primitive};
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3};
 use obvhs::bvh2::Bvh2;
 
 /// A kind of primitive tested four at a time. `positions` are the shared vertex positions
@@ -258,7 +258,7 @@ impl<P: Packet> Leaf for Any<'_, P> {
 
 /// The lane in `mask` with the smallest t; the first of equals.
 #[inline(always)]
-pub(super) fn nearest_lane(mut mask: u32, t: Vec4) -> Option<usize> {
+pub(super) fn nearest_lane(mut mask: u32, t: &[f32; 4]) -> Option<usize> {
     let mut best: Option<usize> = None;
     while mask != 0 {
         let i = mask.trailing_zeros() as usize;

@@ -78,7 +78,10 @@ impl Quad4 {
         let q: V4 = std::array::from_fn(|i| o[i] + t * d[i] - self.corner[i]);
         let (s, u) = (dot4(&q, &self.s_axis), dot4(&q, &self.t_axis));
         let inside = |x: Vec4| x.cmpge(Vec4::ZERO) & x.cmple(Vec4::ONE);
-        let i = nearest_lane(mask & (inside(s) & inside(u)).bitmask(), t)?;
+        let mask = mask & (inside(s) & inside(u)).bitmask();
+        // Lanes read from arrays, as in `Triangle4::intersect`.
+        let (t, s, u) = (t.to_array(), s.to_array(), u.to_array());
+        let i = nearest_lane(mask, &t)?;
         Some(LaneHit { lane: i, t: t[i], uv: Vec2::new(s[i], u[i]) })
     }
 }

@@ -114,7 +114,10 @@ impl Triangle4 {
         let t = (e0 * a.2 + e1 * b.2 + e2 * c.2) / det;
         // t > 0 and t < tmax also reject det = 0 (t = ±inf or NaN) and non-finite t.
         let hit = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(tmax.min(f32::MAX)));
-        let i = nearest_lane(hit.bitmask(), t)?;
+        // Lanes read from arrays: a `Vec4` indexed at run time is a jump table over its lanes,
+        // whose indirect branch mispredicts at random (docs/steps.md).
+        let (t, e1, e2, det) = (t.to_array(), e1.to_array(), e2.to_array(), det.to_array());
+        let i = nearest_lane(hit.bitmask(), &t)?;
         Some(LaneHit { lane: i, t: t[i], uv: Vec2::new(e1[i] / det[i], e2[i] / det[i]) })
     }
 }
