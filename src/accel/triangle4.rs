@@ -36,64 +36,53 @@ impl Triangle4 {
         [positions[a as usize], positions[b as usize], positions[c as usize]]
     }
 
-    /// Vertex `k` of the four lanes, axis by axis. (Written lane by lane: gathering with
-    /// `array::map` compiled to code that cost the bunny 20 % of its ray rate, and with
-    /// `array::from_fn`, whose closure LLVM left out of line in some callers, 11 % more
-    /// instructions on the closed room's rays.)
+    /// Vertex `k` of the four lanes, along the axes (kx, ky, kz): each coordinate loaded from
+    /// its place in memory, so the permutation costs no instruction. (Written lane by lane:
+    /// gathering with `array::map` compiled to code that cost the bunny 20 % of its ray rate,
+    /// and with `array::from_fn`, whose closure LLVM left out of line in some callers, 11 %
+    /// more instructions on the closed room's rays.)
     #[inline(always)]
-    fn gather(&self, positions: &[Vec3], k: usize) -> [Vec4; 3] {
+    fn gather(&self, positions: &[Vec3], k: usize, [kx, ky, kz]: [usize; 3]) -> [Vec4; 3] {
         let i = self.index[k];
-        let p =
-            [positions[i[0] as usize], positions[i[1] as usize], positions[i[2] as usize], positions[i[3] as usize]];
+        let p: [&[f32; 3]; 4] = [
+            positions[i[0] as usize].as_ref(),
+            positions[i[1] as usize].as_ref(),
+            positions[i[2] as usize].as_ref(),
+            positions[i[3] as usize].as_ref(),
+        ];
         [
-            Vec4::new(p[0].x, p[1].x, p[2].x, p[3].x),
-            Vec4::new(p[0].y, p[1].y, p[2].y, p[3].y),
-            Vec4::new(p[0].z, p[1].z, p[2].z, p[3].z),
+            Vec4::new(p[0][kx], p[1][kx], p[2][kx], p[3][kx]),
+            Vec4::new(p[0][ky], p[1][ky], p[2][ky], p[3][ky]),
+            Vec4::new(p[0][kz], p[1][kz], p[2][kz], p[3][kz]),
         ]
     }
 
     /// The nearest triangle hit in (0, tmax): its lane, t and barycentrics (b1, b2); the
     /// first of equals, so a repeated triangle never shadows its original.
     // Inlined into the traversals, so that each instruction-set copy of the render loop
-    // (`isa`) has its own: out of line it was compiled for SSE2 alone. (It had been out of line
-    // because, before the per-permutation copies below, inlining cost instructions.)
+    // (`isa`) has its own: out of line it was compiled for SSE2 alone.
     #[inline(always)]
     pub fn intersect(&self, positions: &[Vec3], ray: &TestRay, shear: &Shear, tmax: f32) -> Option<LaneHit> {
-        // One copy per axis permutation, as `intersect_triangle` has, so that the gathered
-        // coordinates stay in registers: indexed by run-time axes they went through the stack,
-        // and the test took 329 instructions a call on the closed Cornell box.
-        // The arms in `Shear::AXES`'s order.
-        match shear.case {
-            0 => self.woop::<1, 2, 0>(positions, ray, shear, tmax),
-            1 => self.woop::<2, 1, 0>(positions, ray, shear, tmax),
-            2 => self.woop::<2, 0, 1>(positions, ray, shear, tmax),
-            3 => self.woop::<0, 2, 1>(positions, ray, shear, tmax),
-            4 => self.woop::<0, 1, 2>(positions, ray, shear, tmax),
-            _ => self.woop::<1, 0, 2>(positions, ray, shear, tmax),
-        }
-    }
-
-    /// `intersect` for the axes (KX, KY, KZ): the same watertight test, step for step, as
-    /// `geometry::woop`, in four lanes.
-    #[inline(always)]
-    fn woop<const KX: usize, const KY: usize, const KZ: usize>(
-        &self,
-        positions: &[Vec3],
-        ray: &TestRay,
-        shear: &Shear,
-        tmax: f32,
-    ) -> Option<LaneHit> {
+        // The axes permuted as the vertices are gathered, where a copy of the test per
+        // permutation, dispatched through a jump table, took an indirect branch a packet whose
+        // target each ray's direction picks (docs/steps.md).
+        let [kx, ky, kz] = Shear::AXES[shear.case as usize];
+        let axes = [kx as usize, ky as usize, kz as usize];
         let (o, s) = (ray.o.to_array(), shear.s);
-        let rel = |p: &[Vec4; 3]| {
-            let qz = p[KZ] - Vec4::splat(o[KZ]);
+        let (ox, oy, oz) = (o[axes[0]], o[axes[1]], o[axes[2]]);
+        let rel = |p: [Vec4; 3]| {
+            let qz = p[2] - Vec4::splat(oz);
             (
-                p[KX] - Vec4::splat(o[KX]) - Vec4::splat(s.x) * qz,
-                p[KY] - Vec4::splat(o[KY]) - Vec4::splat(s.y) * qz,
+                p[0] - Vec4::splat(ox) - Vec4::splat(s.x) * qz,
+                p[1] - Vec4::splat(oy) - Vec4::splat(s.y) * qz,
                 Vec4::splat(s.z) * qz,
             )
         };
-        let (a, b, c) =
-            (rel(&self.gather(positions, 0)), rel(&self.gather(positions, 1)), rel(&self.gather(positions, 2)));
+        let (a, b, c) = (
+            rel(self.gather(positions, 0, axes)),
+            rel(self.gather(positions, 1, axes)),
+            rel(self.gather(positions, 2, axes)),
+        );
         let e0 = b.0 * c.1 - b.1 * c.0;
         let e1 = c.0 * a.1 - c.1 * a.0;
         let e2 = a.0 * b.1 - a.1 * b.0;
