@@ -8,16 +8,23 @@
 #   bash bench/peers/run.sh --same-brdf      # images against Mitsuba with lobe's BRDF (same_brdf.py): ~6 min
 #   bash bench/peers/run.sh --equal-error    # lobe and Mitsuba llvm at equal error, every sampler (equal_error.py)
 #
-# Installs the peers from PyPI into target/peers-venv (once). Mitsuba's llvm variant needs a
-# shared libLLVM: Debian 12's LLVM 14 and 15 abort on AVX-512 machines ("Cannot select ...
-# fminimum"), LLVM 19 works (`apt-get install libllvm19`); set DRJIT_LIBLLVM_PATH to use
-# another. Prints the tables of docs/performance.md; results in target/peers/results.json.
+# Installs the peers from PyPI into target/peers-venv (once; bpy only for a run with Cycles).
+# Mitsuba's llvm variant needs a shared libLLVM: Debian 12's LLVM 14 and 15 abort on AVX-512
+# machines ("Cannot select ... fminimum"), LLVM 19 works (`apt-get install libllvm19`); set
+# DRJIT_LIBLLVM_PATH to use another. Prints the tables of docs/performance.md; results in target/peers/results.json.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 venv=target/peers-venv
 if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install -q mitsuba==3.9.1 embreex==4.4.0.post1 numpy==1.26.4 scipy==1.13.1
+fi
+# bpy (Cycles) is a whole Blender: installed only for a run that renders with it.
+cycles=yes
+for arg in "$@"; do
+    case "$arg" in --no-cycles | --rays-only | --same-brdf | --equal-error) cycles=no ;; esac
+done
+if [ "$cycles" = yes ] && ! "$venv/bin/pip" show -q bpy >/dev/null 2>&1; then
     "$venv/bin/pip" install -q bpy==5.0.1 || echo "bpy (Cycles) did not install; run with --no-cycles" >&2
 fi
 # same_brdf.py's statistics; a virtualenv made before it was needed gets it now.
