@@ -25,6 +25,13 @@ pub struct Quad4 {
 
 type V4 = [Vec4; 3];
 
+/// Lane `lane` of `v`, each coordinate loaded from its place: a `Vec4` indexed at run time is a
+/// jump table over its lanes (`Triangle4::intersect`).
+#[inline(always)]
+fn at(v: &V4, lane: usize) -> Vec3 {
+    Vec3::new(v[0].as_ref()[lane], v[1].as_ref()[lane], v[2].as_ref()[lane])
+}
+
 #[inline(always)]
 fn dot4(a: &V4, b: &V4) -> Vec4 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -52,13 +59,12 @@ impl Quad4 {
     /// Lane `lane`'s hit at (s, t), as `quad_hit` makes it, its normal and offset stored.
     #[inline]
     pub fn hit(&self, lane: usize, st: Vec2) -> Hit {
-        let ng = Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane]);
-        Hit { p: quad_point(self.quad(lane), st), ng, uv: st, offset: self.offset[lane] }
+        Hit { p: quad_point(self.quad(lane), st), ng: at(&self.ng, lane), uv: st, offset: self.offset.as_ref()[lane] }
     }
 
     /// Lane `lane` as (corner, edge1, edge2).
     pub fn quad(&self, lane: usize) -> [Vec3; 3] {
-        [&self.corner, &self.e1, &self.e2].map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]))
+        [at(&self.corner, lane), at(&self.e1, lane), at(&self.e2, lane)]
     }
 
     /// The nearest quad hit in (0, tmax): its lane, t and (s, t); the first of equals.
