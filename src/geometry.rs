@@ -203,10 +203,11 @@ impl TestRay {
 pub struct Shear {
     /// (sx, sy, sz) of the paper, in the permuted axes.
     pub(crate) s: Vec3A,
-    /// The permutation (kx, ky, kz), as its row of `Shear::AXES`: `intersect_triangle` and
-    /// `Triangle4` dispatch on it to a copy with constant indices. A row number, not the
-    /// triple, so that the dispatch is one jump through a table where matching the triple
-    /// compared its bytes arm by arm (~8 instructions a triangle packet).
+    /// The permutation (kx, ky, kz), as its row of `Shear::AXES`: `intersect_triangle`
+    /// dispatches on it to a copy with constant indices, and `Triangle4` reads the axes from
+    /// the row as it gathers. A row number, not the triple, so that the dispatch is one jump
+    /// through a table where matching the triple compared its bytes arm by arm (~8
+    /// instructions a triangle packet).
     pub(crate) case: u8,
 }
 

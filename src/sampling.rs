@@ -28,10 +28,10 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
 
 /// sin a and cos a for |a| ≤ π/4, by the minimax polynomials of Cephes' `sinf` and `cosf`
 /// (Moshier; within about an ulp there), inline where libm's `sincosf` reduces any argument
-/// and is a call: that call was 1.8 % of a bunny render's time (docs/steps.md).
+/// and is a call: that call was 1.8 % of a bunny render's time (docs/steps.md). Generic over
+/// the number type so that the lanes of `crate::lanes::F8` evaluate the same polynomials,
+/// operation for operation.
 #[inline(always)]
-/// Generic over the number type so that the lanes of `crate::lanes::F8` evaluate the same
-/// polynomials, operation for operation.
 pub(crate) fn sin_cos_quarter<T>(a: T) -> (T, T)
 where
     T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T> + From<f32>,
