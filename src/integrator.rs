@@ -190,9 +190,9 @@ impl Path {
         let end = Step { shadow: None, goes_on: false };
         out.rays += 1;
         let Some(isect) = isect else {
-            if let Some(env) = &lights.environment {
-                let w = if depth == 0 { 1.0 } else { power_heuristic(self.brdf_pdf, lights.pdf_environment(d)) };
-                out.radiance += beta * env.radiance(d) * w;
+            if let Some(seen) = lights.environment_seen(d) {
+                let w = if depth == 0 { 1.0 } else { power_heuristic(self.brdf_pdf, seen.pdf) };
+                out.radiance += beta * seen.radiance * w;
             }
             return end;
         };

@@ -101,7 +101,17 @@ impl Environment {
 
 impl EnvironmentMap {
     pub fn radiance(&self, d: Vec3) -> Vec3 {
+        self.radiance_at(direction_to_latlong(d))
+    }
+
+    /// The radiance from `d` and the density of `sample` there, from one lat-long conversion
+    /// where `radiance` and `pdf` take one each (two arc tangents).
+    pub fn seen(&self, d: Vec3) -> Seen {
         let uv = direction_to_latlong(d);
+        Seen { radiance: self.radiance_at(uv), pdf: self.pdf_at(uv) }
+    }
+
+    fn radiance_at(&self, uv: Vec2) -> Vec3 {
         let x = ((uv.x * self.width as f32) as usize).min(self.width - 1);
         let y = ((uv.y * self.height as f32) as usize).min(self.height - 1);
         self.texels[y * self.width + x] * self.scale
@@ -126,10 +136,22 @@ impl EnvironmentMap {
 
     /// The density of `sample` at direction `d`.
     pub fn pdf(&self, d: Vec3) -> f32 {
-        let uv = direction_to_latlong(d);
+        self.pdf_at(direction_to_latlong(d))
+    }
+
+    fn pdf_at(&self, uv: Vec2) -> f32 {
         let sin_theta = (PI * uv.y).sin();
         if sin_theta > 0.0 { self.distribution.pdf(uv) / (2.0 * PI * PI * sin_theta) } else { 0.0 }
     }
+}
+
+/// What a ray that leaves the scene along a direction sees of the environment: its radiance,
+/// and the density with which `Lights::sample` picks the environment and draws that direction
+/// (0 for a constant environment, which takes no light samples).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seen {
+    pub radiance: Vec3,
+    pub pdf: f32,
 }
 
 /// A direction drawn by `EnvironmentMap::sample`, with its solid-angle density.
@@ -143,9 +165,37 @@ pub struct EnvironmentSample {
 /// axis and the height, where acos(d.y) lost its digits near the poles (at θ ~ 3e-4 it was
 /// 30 % off, and a sample's pdf there disagreed with `pdf` at its own direction).
 pub fn direction_to_latlong(d: Vec3) -> Vec2 {
-    let phi = d.z.atan2(d.x).rem_euclid(TAU);
-    let theta = (d.x * d.x + d.z * d.z).sqrt().atan2(d.y);
+    let phi = atan2(d.z, d.x).rem_euclid(TAU);
+    let theta = atan2((d.x * d.x + d.z * d.z).sqrt(), d.y);
     Vec2::new(phi / TAU, theta / PI)
+}
+
+/// atan2(y, x) for finite arguments, in [−π, π] (0 for 0/0), inline: libm's `atan2f` (with
+/// the `atanf` it calls, ~130 instructions) was 14 % of a render under an environment map,
+/// whose every look-up takes two (docs/steps.md). The quotient's arc tangent by the range
+/// reduction and minimax polynomial of Cephes' `atanf` (Moshier; relative error within
+/// 2·10⁻⁷ there, as libm's is within an ulp), the quadrant restored from the signs.
+#[inline(always)]
+fn atan2(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
+    if x == 0.0 && y == 0.0 {
+        return 0.0;
+    }
+    // |y/x| into [0, tan π/8]: atan a = π/2 − atan(1/a) above tan 3π/8, and
+    // π/4 + atan((a − 1)/(a + 1)) above tan π/8.
+    let a = (y / x).abs();
+    let (base, r) = if a > 2.414_213_6 {
+        (FRAC_PI_2, -1.0 / a)
+    } else if a > 0.414_213_57 {
+        (FRAC_PI_4, (a - 1.0) / (a + 1.0))
+    } else {
+        (0.0, a)
+    };
+    let z = r * r;
+    let atan_a = base + (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * r + r;
+    // atan(y/x) has the quotient's sign; x < 0 turns it by π toward y's side.
+    let t = if x < 0.0 { PI - atan_a } else { atan_a };
+    t.copysign(y)
 }
 
 pub fn latlong_to_direction(uv: Vec2) -> Vec3 {
@@ -205,7 +255,7 @@ impl Lights {
     /// where a light sample, uniform over the sphere, spent half its draws below the surface
     /// and a share of every pixel's samples taken from the other lights. Every strategy's
     /// density is positive wherever f is (the lobe strategy's by its defensive cosine share).
-    /// There `pdf_environment` is 0, so BRDF samples that reach it weigh 1.
+    /// There `environment_seen`'s density is 0, so BRDF samples that reach it weigh 1.
     pub fn new(area: Vec<AreaLight>, environment: Option<Environment>, scene_radius: f32) -> Self {
         let mut power: Vec<f32> = area.iter().map(|l| PI * luminance(l.radiance) * l.area).collect();
         if let Some(Environment::Map(m)) = &environment {
@@ -254,13 +304,19 @@ impl Lights {
         pick.discrete_pdf(i) * d2 / (cos_l * self.area[i].area)
     }
 
-    /// The density with which `sample` picks the environment and direction `d`.
+    /// The environment as a ray leaving along `d` sees it (none without one): its radiance, and
+    /// the density with which `sample` picks the environment and direction `d`, from one
+    /// look-up of the map.
     #[inline(always)]
-    pub fn pdf_environment(&self, d: Vec3) -> f32 {
-        match (&self.pick, &self.environment) {
-            (Some(pick), Some(Environment::Map(m))) => pick.discrete_pdf(pick.len() - 1) * m.pdf(d),
-            _ => 0.0,
-        }
+    pub fn environment_seen(&self, d: Vec3) -> Option<Seen> {
+        Some(match (&self.pick, self.environment.as_ref()?) {
+            (_, Environment::Constant(l)) => Seen { radiance: *l, pdf: 0.0 },
+            (Some(pick), Environment::Map(m)) => {
+                let seen = m.seen(d);
+                Seen { pdf: pick.discrete_pdf(pick.len() - 1) * seen.pdf, ..seen }
+            }
+            (None, Environment::Map(m)) => Seen { radiance: m.radiance(d), pdf: 0.0 },
+        })
     }
 
     /// The light `sample` takes with `u`, picked by power with `u.x`; none without lights.
@@ -321,6 +377,43 @@ impl Lights {
 mod tests {
     use super::*;
 
+    /// The inline atan2 against f64's on random arguments of every sign and scale and on the
+    /// axes and their signed zeros: within 4·10⁻⁷ rad of the exact angle everywhere, and the
+    /// exact quadrant angles on the axes. The bound: near ±π an ulp is 2.4·10⁻⁷, and there the
+    /// angle is π − atan(|y/x|), whose f32 π is 8.7·10⁻⁸ off and whose difference rounds
+    /// once more (2.8·10⁻⁷ at worst over these 200,000; libm's `atan2f` is within an ulp).
+    /// (Broken on purpose, the quadrant turn for x < 0 left out or the middle reduction
+    /// without its π/4, this fails.)
+    #[test]
+    fn atan2_is_libm_s_to_within_its_rounding() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(2);
+        let mut worst = 0.0f64;
+        for k in 0..200_000 {
+            let scale = |rng: &mut rand::rngs::StdRng| 10f32.powf(rng.random_range(-6.0..6.0));
+            let (mut y, mut x) = (rng.random_range(-1.0f32..1.0), rng.random_range(-1.0f32..1.0));
+            if k % 2 == 0 {
+                (y, x) = (y * scale(&mut rng), x * scale(&mut rng));
+            }
+            let exact = (y as f64).atan2(x as f64);
+            worst = worst.max((atan2(y, x) as f64 - exact).abs());
+        }
+        assert!(worst < 4e-7, "worst error {worst:e} rad");
+        use std::f32::consts::FRAC_PI_2;
+        for (y, x, angle) in [
+            (0.0, 1.0, 0.0),
+            (-0.0, 1.0, -0.0),
+            (1.0, 0.0, FRAC_PI_2),
+            (-1.0, 0.0, -FRAC_PI_2),
+            (1.0, -0.0, FRAC_PI_2),
+            (0.0, -1.0, PI),
+            (-0.0, -1.0, -PI),
+            (0.0, 0.0, 0.0),
+        ] {
+            assert_eq!(atan2(y, x).to_bits(), angle.to_bits(), "atan2({y}, {x})");
+        }
+    }
+
     /// A pixel's 64 Sobol points drawn on two lights of equal power put 32 on each, and those
     /// stay a (0, 5, 2)-net on the light: one point in every cell of each 2^a × 2^(5−a) grid.
     /// A number of its own for the pick gave each light a random half of the points instead,
@@ -369,7 +462,7 @@ mod tests {
             assert_eq!(to_environment > 0, sample_environment);
             // With the constant, every light sample goes to the quad, none is spent.
             assert_eq!(to_quad == 256, !sample_environment, "{to_quad} of 256 on the quad");
-            assert_eq!(lights.pdf_environment(Vec3::X) > 0.0, sample_environment);
+            assert_eq!(lights.environment_seen(Vec3::X).unwrap().pdf > 0.0, sample_environment);
         }
     }
 

@@ -212,7 +212,7 @@ fn only_an_environment_map_takes_light_samples() {
             lobe::scene::Overrides { sampling: Sampling::from_name(sampling), ..lobe::scene::Overrides::default() };
         let s = Scene::parse(text, &dir.join("s.toml"), &overrides).unwrap_or_else(|e| panic!("{e:#}"));
         assert_eq!(
-            s.lights.pdf_environment(glam::Vec3::X) > 0.0,
+            s.lights.environment_seen(glam::Vec3::X).unwrap().pdf > 0.0,
             light_sampled,
             "{sampling}, map: {}",
             text.contains("map")
