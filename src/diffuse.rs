@@ -37,14 +37,15 @@ pub struct Diffuse8 {
     /// The vertex normals, where `smooth`.
     normal: [V8; 3],
     smooth: M8,
-    o: V8,
     d: V8,
     beta: V8,
     rd: V8,
-    /// The light picked (`lit`): a triangle's vertices or a quad's corner and edges
-    /// (`AreaLight::sample_point`), its normal, area, offset and radiance, the pick's
-    /// probability and the number to sample it with.
+    /// The light picked (`lit`): its index in `Lights::area`, the pick's probability and the
+    /// number to sample it with; then, filled by `finish` from the indices, a triangle's
+    /// vertices or a quad's corner and edges (`AreaLight::sample_point`), its normal, area,
+    /// offset and radiance.
     lit: M8,
+    light_index: [u32; WIDTH],
     triangle_light: M8,
     light: [V8; 3],
     light_ng: V8,
@@ -75,23 +76,11 @@ impl Diffuse8 {
         }
         let l = self.len;
         match scene.lights.pick(u.light) {
-            None => self.lit.0[l] = M8::of(false),
+            None => (self.lit.0[l], self.light_index[l]) = (M8::of(false), 0),
             Some(Pick::Environment { .. }) => return false,
-            Some(Pick::Area { light, u, pdf }) => {
-                let (corners, triangle) = match light.shape {
-                    Primitive::Quad { corner, edge1, edge2 } => ([corner, edge1, edge2], false),
-                    Primitive::Triangle(v) => (v, true),
-                    Primitive::Sphere { .. } | Primitive::Cylinder { .. } => return false,
-                };
+            Some(Pick::Area { index, u, pdf, .. }) => {
                 self.lit.0[l] = M8::of(true);
-                self.triangle_light.0[l] = M8::of(triangle);
-                for (lanes, v) in self.light.iter_mut().zip(corners) {
-                    lanes.set(l, v);
-                }
-                self.light_ng.set(l, light.ng);
-                self.area.0[l] = light.area;
-                self.light_offset.0[l] = light.offset;
-                self.radiance.set(l, light.radiance);
+                self.light_index[l] = index;
                 self.pick_pdf.0[l] = pdf;
                 (self.light_u[0].0[l], self.light_u[1].0[l]) = (u.x, u.y);
             }
@@ -125,7 +114,6 @@ impl Diffuse8 {
         };
         let b = isect.uv();
         (self.b1.0[l], self.b2.0[l], self.t.0[l]) = (b.x, b.y, isect.t);
-        self.o.set(l, path.o);
         self.d.set(l, path.d);
         self.beta.set(l, path.beta);
         self.rd.set(l, lambert.rd());
@@ -151,6 +139,7 @@ impl Diffuse8 {
             return;
         }
         let (zero, one) = (F8::splat(0.0), F8::splat(1.0));
+        self.fill_lights(scene);
         let d = self.d;
         // The hit (`geometry::triangle_hit`).
         let [a, b, c] = self.vertex;
@@ -240,6 +229,48 @@ impl Diffuse8 {
             }
             path.beta = beta;
             next.push(i);
+        }
+    }
+
+    /// The lanes' lights from their indices: one light's data in every lane when all the
+    /// lanes picked it (always, in a scene of one light), lane by lane otherwise. Written
+    /// lane by lane in `push`, a light's eighteen numbers were a third of what a lane stored.
+    #[inline(always)]
+    fn fill_lights(&mut self, scene: &Scene) {
+        let area = &scene.lights.area;
+        let data = |i: u32| {
+            let light = &area[i as usize];
+            let (corners, triangle) = match light.shape {
+                Primitive::Quad { corner, edge1, edge2 } => ([corner, edge1, edge2], false),
+                Primitive::Triangle(v) => (v, true),
+                Primitive::Sphere { .. } | Primitive::Cylinder { .. } => unreachable!("AreaLight::new refuses them"),
+            };
+            (light, corners, triangle)
+        };
+        let first = self.light_index[0];
+        if area.is_empty() {
+            return;
+        }
+        if self.light_index[..self.len].iter().all(|&i| i == first) {
+            let (light, corners, triangle) = data(first);
+            self.triangle_light = M8::splat(triangle);
+            self.light = corners.map(V8::splat);
+            self.light_ng = V8::splat(light.ng);
+            self.area = F8::splat(light.area);
+            self.light_offset = F8::splat(light.offset);
+            self.radiance = V8::splat(light.radiance);
+        } else {
+            for l in 0..self.len {
+                let (light, corners, triangle) = data(self.light_index[l]);
+                self.triangle_light.0[l] = M8::of(triangle);
+                for (lanes, v) in self.light.iter_mut().zip(corners) {
+                    lanes.set(l, v);
+                }
+                self.light_ng.set(l, light.ng);
+                self.area.0[l] = light.area;
+                self.light_offset.0[l] = light.offset;
+                self.radiance.set(l, light.radiance);
+            }
         }
     }
 }

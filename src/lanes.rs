@@ -159,6 +159,11 @@ impl M8 {
     }
 
     #[inline(always)]
+    pub fn splat(b: bool) -> M8 {
+        M8([M8::of(b); WIDTH])
+    }
+
+    #[inline(always)]
     pub fn lane(&self, l: usize) -> bool {
         self.0[l] != 0
     }

@@ -234,8 +234,17 @@ impl LightSample {
 /// A light picked for a light sample (`Lights::pick`): the probability of the pick, and the
 /// number to sample it with (`u.x` rescaled to the light's share of [0, 1), and `u.y`).
 pub(crate) enum Pick<'a> {
-    Area { light: &'a AreaLight, u: Vec2, pdf: f32 },
-    Environment { u: Vec2, pdf: f32 },
+    /// `light` is `Lights::area[index]`.
+    Area {
+        light: &'a AreaLight,
+        index: u32,
+        u: Vec2,
+        pdf: f32,
+    },
+    Environment {
+        u: Vec2,
+        pdf: f32,
+    },
 }
 
 pub struct Lights {
@@ -327,7 +336,7 @@ impl Lights {
         let u = Vec2::new(rescaled, u.y);
         let pdf = pick.discrete_pdf(i);
         Some(match self.area.get(i) {
-            Some(light) => Pick::Area { light, u, pdf },
+            Some(light) => Pick::Area { light, index: i as u32, u, pdf },
             None => Pick::Environment { u, pdf },
         })
     }
@@ -341,7 +350,7 @@ impl Lights {
     #[inline(always)]
     pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
         let (light, u, pick_pdf) = match self.pick(u)? {
-            Pick::Area { light, u, pdf } => (light, u, pdf),
+            Pick::Area { light, u, pdf, .. } => (light, u, pdf),
             Pick::Environment { u, pdf: pick_pdf } => {
                 let Some(Environment::Map(m)) = &self.environment else { return None };
                 let EnvironmentSample { wi, pdf } = m.sample(u);
