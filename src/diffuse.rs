@@ -212,7 +212,8 @@ impl Diffuse8 {
             if shadowed.lane(l) {
                 out.rays += 1;
                 let ray = Ray { o: shadow_o.get(l), d: shadow_d.get(l), tmax: shadow_tmax.0[l] };
-                shadows.push((i, Shadow { ray, contribution: contribution.get(l) }));
+                let light = Some(scene.lights.area[self.light_index[l] as usize].primitive);
+                shadows.push((i, Shadow { ray, contribution: contribution.get(l), light }));
             }
             if !goes_on.lane(l) {
                 continue;

@@ -17,7 +17,7 @@
 //! of a profile. Inlined, the values stay in registers (Cornell box 1.85 → 1.67 s,
 //! docs/steps.md).
 
-use crate::accel::{Accel, Intersection, NodeTest};
+use crate::accel::{Accel, Halves, Intersection, NodeTest};
 use crate::geometry::Ray;
 use crate::sampler::Sampler;
 use crate::scene::{Scene, Settings};
@@ -54,7 +54,9 @@ pub struct PathSample {
 /// also keeps every ray, to trace them again alone.
 pub trait Tracer {
     fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Intersection>;
-    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool;
+    /// Whether anything lies along o + t·d for t in (0, tmax), where the ray aims at the area
+    /// light `light` (whose own primitive it stops short of).
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32, light: Option<u32>) -> bool;
 }
 
 impl Tracer for Accel {
@@ -64,8 +66,8 @@ impl Tracer for Accel {
     }
 
     #[inline(always)]
-    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
-        Accel::occluded(self, o, d, tmax)
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32, light: Option<u32>) -> bool {
+        self.occluded_with(Halves, o, d, tmax, light)
     }
 }
 
@@ -84,8 +86,8 @@ impl<W: NodeTest> Tracer for Wide<'_, W> {
     }
 
     #[inline(always)]
-    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
-        self.accel.occluded_with(self.wide, o, d, tmax)
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32, light: Option<u32>) -> bool {
+        self.accel.occluded_with(self.wide, o, d, tmax, light)
     }
 }
 
@@ -107,6 +109,8 @@ pub struct Path {
 pub struct Shadow {
     pub ray: Ray,
     pub contribution: Vec3,
+    /// The area light it aims at (`LightSample::light`).
+    pub light: Option<u32>,
 }
 
 /// The numbers an interaction draws, in the order it takes them from its path's sampler: a
@@ -226,7 +230,7 @@ impl Path {
             if e.f != Vec3::ZERO {
                 out.rays += 1;
                 let contribution = beta * e.f * ls.radiance * (wi.z * power_heuristic(ls.pdf, e.pdf) / ls.pdf);
-                shadow = Some(Shadow { ray: ls.shadow_ray(&hit), contribution });
+                shadow = Some(Shadow { ray: ls.shadow_ray(&hit), contribution, light: ls.light });
             }
         }
         // BRDF sample.
@@ -290,8 +294,8 @@ pub fn trace(scene: &Scene, tracer: &impl Tracer, o: Vec3, d: Vec3, sampler: &mu
         let isect = tracer.intersect(path.o, path.d, f32::INFINITY);
         let u = Numbers::draw(&scene.settings, depth, sampler);
         let step = path.interact(scene, isect, depth, u);
-        if let Some(Shadow { ray, contribution }) = step.shadow
-            && !tracer.occluded(ray.o, ray.d, ray.tmax)
+        if let Some(Shadow { ray, contribution, light }) = step.shadow
+            && !tracer.occluded(ray.o, ray.d, ray.tmax, light)
         {
             path.out.radiance += contribution;
         }

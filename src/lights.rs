@@ -214,6 +214,9 @@ pub struct LightSample {
     pub pdf: f32,
     /// The surface offset at the light's end of the shadow ray.
     pub offset: f32,
+    /// The area light's primitive (none for the environment): the shadow ray stops short of
+    /// it, so it cannot shadow the sample (`Accel::occluded_with`).
+    pub light: Option<u32>,
 }
 
 impl LightSample {
@@ -360,6 +363,7 @@ impl Lights {
                     radiance: m.radiance(wi),
                     pdf: pick_pdf * pdf,
                     offset: 0.0,
+                    light: None,
                 });
             }
         };
@@ -378,6 +382,7 @@ impl Lights {
             radiance: light.radiance,
             pdf: pick_pdf * d2 / (cos_l * light.area),
             offset: light.offset,
+            light: Some(light.primitive),
         })
     }
 }

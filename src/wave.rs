@@ -116,8 +116,8 @@ impl Wave {
             }
             diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
             // Shadow rays.
-            for &(i, Shadow { ray, contribution }) in &self.shadows {
-                if !tracer.occluded(ray.o, ray.d, ray.tmax) {
+            for &(i, Shadow { ray, contribution, light }) in &self.shadows {
+                if !tracer.occluded(ray.o, ray.d, ray.tmax, light) {
                     self.paths[i as usize].out.radiance += contribution;
                 }
             }

@@ -81,6 +81,8 @@ pub struct Accel {
     /// Where the numbers of quads and of `analytic` start.
     quads_from: u32,
     analytic_from: u32,
+    /// The quads' number when there is one quad, as where a scene's only quad is its light.
+    lone_quad: Option<u32>,
     pub build_seconds: f64,
 }
 
@@ -203,9 +205,19 @@ impl Accel {
         triangles.bvh.guard_small_leaf(kind_boxes[0], scene_box);
         quads.bvh.guard_small_leaf(kind_boxes[1], scene_box);
         shapes.guard_small_leaf(kind_boxes[2], scene_box);
+        let lone_quad = (analytic_from - quads_from == 1).then_some(quads_from);
         let build_seconds = start.elapsed().as_secs_f64();
-        let accel =
-            Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds };
+        let accel = Accel {
+            triangles,
+            quads,
+            shapes,
+            analytic,
+            analytic_group,
+            quads_from,
+            analytic_from,
+            lone_quad,
+            build_seconds,
+        };
         Built { accel, order }
     }
 
@@ -254,17 +266,23 @@ impl Accel {
     // went out of line when the accelerator became a folder of modules.
     #[inline(always)]
     pub fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
-        self.occluded_with(Halves, o, d, tmax)
+        self.occluded_with(Halves, o, d, tmax, None)
     }
 
-    /// `occluded`, with nodes tested by `wide`.
+    /// `occluded`, with nodes tested by `wide`, for a ray that aims at the area light whose
+    /// primitive is `light` (a light sample's shadow ray, `LightSample::light`), if any.
     #[inline(always)]
-    pub fn occluded_with(&self, wide: impl NodeTest, o: Vec3, d: Vec3, tmax: f32) -> bool {
+    pub fn occluded_with(&self, wide: impl NodeTest, o: Vec3, d: Vec3, tmax: f32, light: Option<u32>) -> bool {
         if !finite(o, d) {
             return false;
         }
         let (r, ray) = (BoxRay::new(o, d), geometry::TestRay::new(o, d));
-        if self.quads.occluded(wide, &r, &ray, tmax) {
+        // A shadow ray stops short of the light it aims at (`LightSample::shadow_ray`), and a
+        // quad meets a ray at most once, so a lone quad that is that light cannot shadow it:
+        // its tree is not walked (a box test and a packet, which a shadow ray toward a scene's
+        // one light quad entered every time).
+        let aims_at_lone_quad = light.is_some() && light == self.lone_quad;
+        if !aims_at_lone_quad && self.quads.occluded(wide, &r, &ray, tmax) {
             return true;
         }
         let mut shapes = AnyShape { shapes: &self.analytic, ray: &ray, hit: false };
@@ -407,6 +425,63 @@ impl Leaf for AnyShape<'_> {
 mod tests {
     use super::bvh8::{LEAF, STACK};
     use super::*;
+
+    /// A shadow ray aimed at a scene's lone quad, its light, skips the quads' tree and gets
+    /// every answer it got with the tree walked, shadowed or not, over random light samples
+    /// (`Lights::sample`, `LightSample::shadow_ray`) among random occluding triangles; aimed
+    /// at another light through the quad, the quad still shadows it, and where no quad is
+    /// lone a ray aimed at no light meets them. (Broken on purpose, the tree skipped for a
+    /// ray aimed at any light, or wherever the light and the lone quad are both none, this
+    /// fails.)
+    #[test]
+    fn a_shadow_ray_skips_the_lone_quad_only_when_it_aims_at_it() {
+        use crate::lights::{AreaLight, Lights};
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(25);
+        let quad = Primitive::Quad { corner: Vec3::new(-1.0, 2.0, -1.0), edge1: Vec3::X * 2.0, edge2: Vec3::Z * 2.0 };
+        let mut prims = vec![quad];
+        for _ in 0..40 {
+            let c = Vec3::new(rng.random_range(-2.0..2.0), rng.random_range(0.5..1.8), rng.random_range(-2.0..2.0));
+            let mut v =
+                || Vec3::new(rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3));
+            prims.push(Primitive::Triangle([c + v(), c + v(), c + v()]));
+        }
+        // A light triangle above the quad, seen through it from below.
+        prims.push(Primitive::Triangle([
+            Vec3::new(-0.5, 3.0, -0.5),
+            Vec3::new(0.5, 3.0, -0.5),
+            Vec3::new(0.0, 3.0, 0.5),
+        ]));
+        let Built { accel, order } = Accel::build(&prims, &vec![0; prims.len()], Vertices::unshared(&prims));
+        let number = |input: usize| order.iter().position(|&i| i as usize == input).unwrap() as u32;
+        let lone = number(0);
+        assert_eq!(accel.lone_quad, Some(lone));
+        let light = AreaLight::new(lone, accel.primitive(lone), Vec3::ONE).unwrap();
+        let lights = Lights::new(vec![light], None, 10.0);
+        let mut shadowed = [0; 2];
+        for _ in 0..20_000 {
+            let p = Vec3::new(rng.random_range(-3.0..3.0), 0.0, rng.random_range(-3.0..3.0));
+            let hit = crate::geometry::Hit { p, ng: Vec3::Y, uv: Vec2::ZERO, offset: 1e-6 };
+            let Some(ls) = lights.sample(p, Vec2::new(rng.random(), rng.random())) else { continue };
+            assert_eq!(ls.light, Some(lone));
+            let r = ls.shadow_ray(&hit);
+            let walked = accel.occluded_with(Halves, r.o, r.d, r.tmax, None);
+            assert_eq!(accel.occluded_with(Halves, r.o, r.d, r.tmax, ls.light), walked, "{r:?}");
+            shadowed[walked as usize] += 1;
+        }
+        assert!(shadowed[0] > 1000 && shadowed[1] > 1000, "{shadowed:?}");
+        let above = number(prims.len() - 1);
+        let (o, q) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, 3.0, -0.1));
+        let d = (q - o).normalize();
+        assert_eq!(accel.intersect(o, d, 2.9).map(|h| h.primitive), Some(lone), "the quad first on the way");
+        assert!(accel.occluded_with(Halves, o, d, 2.9, Some(above)));
+        // Two quads, so none is lone: a ray aimed at no light (an environment sample's) still
+        // meets them.
+        let two = [quad, Primitive::Quad { corner: Vec3::new(5.0, 0.0, 5.0), edge1: Vec3::X, edge2: Vec3::Z }];
+        let Built { accel, .. } = Accel::build(&two, &[0, 0], Vertices::unshared(&two));
+        assert_eq!(accel.lone_quad, None);
+        assert!(accel.occluded_with(Halves, o, Vec3::Y, f32::INFINITY, None));
+    }
 
     #[test]
     fn finds_the_nearest_of_mixed_primitives_and_stops_shadow_rays() {

@@ -121,7 +121,7 @@ impl Kernel for CountHits<'_> {
         let mut hits = 0;
         for r in self.rays {
             hits += if self.shadow {
-                self.accel.occluded_with(wide, r.o, r.d, r.tmax)
+                self.accel.occluded_with(wide, r.o, r.d, r.tmax, None)
             } else {
                 self.accel.intersect_with(wide, r.o, r.d, r.tmax).is_some()
             } as usize;

@@ -1,6 +1,6 @@
 //! A render's time split into its tracing and the rest, behind `cargo bench --bench split`.
 
-use crate::accel::{Accel, NodeTest};
+use crate::accel::{Accel, Halves, NodeTest};
 use crate::film::Tile;
 use crate::geometry::Ray;
 use crate::integrator::{Tracer, Wide};
@@ -29,21 +29,29 @@ pub struct TracingSplit {
     pub tracing_seconds: f64,
 }
 
-/// The scene's BVH, keeping every ray it is asked to trace: (ray, whether a shadow ray).
+/// What a render asked of a ray: its closest hit, or whether it is shadowed on its way to
+/// the area light `light` (`Tracer::occluded`).
+#[derive(Clone, Copy)]
+enum Asked {
+    Closest,
+    Shadow { light: Option<u32> },
+}
+
+/// The scene's BVH, keeping every ray it is asked to trace.
 struct RayLog<'a> {
     accel: &'a Accel,
-    rays: std::cell::RefCell<Vec<(Ray, bool)>>,
+    rays: std::cell::RefCell<Vec<(Ray, Asked)>>,
 }
 
 impl Tracer for RayLog<'_> {
     fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<crate::accel::Intersection> {
-        self.rays.borrow_mut().push((Ray { o, d, tmax }, false));
+        self.rays.borrow_mut().push((Ray { o, d, tmax }, Asked::Closest));
         self.accel.intersect(o, d, tmax)
     }
 
-    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
-        self.rays.borrow_mut().push((Ray { o, d, tmax }, true));
-        self.accel.occluded(o, d, tmax)
+    fn occluded(&self, o: Vec3, d: Vec3, tmax: f32, light: Option<u32>) -> bool {
+        self.rays.borrow_mut().push((Ray { o, d, tmax }, Asked::Shadow { light }));
+        self.accel.occluded_with(Halves, o, d, tmax, light)
     }
 }
 
@@ -78,18 +86,21 @@ impl Kernel for Render<'_> {
 /// A render's rays traced again, in its order, as it traced them.
 struct Replay<'a> {
     accel: &'a Accel,
-    rays: &'a [(Ray, bool)],
+    rays: &'a [(Ray, Asked)],
 }
 
 impl Kernel for Replay<'_> {
     type Output = ();
     #[inline(always)]
     fn run(self, wide: impl NodeTest) {
-        for &(r, shadow) in self.rays {
-            if shadow {
-                std::hint::black_box(self.accel.occluded_with(wide, r.o, r.d, r.tmax));
-            } else {
-                std::hint::black_box(self.accel.intersect_with(wide, r.o, r.d, r.tmax));
+        for &(r, asked) in self.rays {
+            match asked {
+                Asked::Shadow { light } => {
+                    std::hint::black_box(self.accel.occluded_with(wide, r.o, r.d, r.tmax, light));
+                }
+                Asked::Closest => {
+                    std::hint::black_box(self.accel.intersect_with(wide, r.o, r.d, r.tmax));
+                }
             }
         }
     }
@@ -115,7 +126,7 @@ pub fn tracing_split(scene: &Scene, repeats: u32) -> Result<TracingSplit> {
     }
     Ok(TracingSplit {
         rays: rays.len(),
-        shadow_rays: rays.iter().filter(|r| r.1).count(),
+        shadow_rays: rays.iter().filter(|r| matches!(r.1, Asked::Shadow { .. })).count(),
         render_seconds,
         tracing_seconds,
     })
