@@ -239,6 +239,9 @@ impl Diffuse8 {
     #[inline(always)]
     fn fill_lights(&mut self, scene: &Scene) {
         let area = &scene.lights.area;
+        if area.is_empty() {
+            return;
+        }
         let data = |i: u32| {
             let light = &area[i as usize];
             let (corners, triangle) = match light.shape {
@@ -249,9 +252,6 @@ impl Diffuse8 {
             (light, corners, triangle)
         };
         let first = self.light_index[0];
-        if area.is_empty() {
-            return;
-        }
         if self.light_index[..self.len].iter().all(|&i| i == first) {
             let (light, corners, triangle) = data(first);
             self.triangle_light = M8::splat(triangle);

@@ -81,8 +81,6 @@ pub struct Accel {
     /// Where the numbers of quads and of `analytic` start.
     quads_from: u32,
     analytic_from: u32,
-    /// The quads' number when there is one quad, as where a scene's only quad is its light.
-    lone_quad: Option<u32>,
     pub build_seconds: f64,
 }
 
@@ -205,19 +203,9 @@ impl Accel {
         triangles.bvh.guard_small_leaf(kind_boxes[0], scene_box);
         quads.bvh.guard_small_leaf(kind_boxes[1], scene_box);
         shapes.guard_small_leaf(kind_boxes[2], scene_box);
-        let lone_quad = (analytic_from - quads_from == 1).then_some(quads_from);
         let build_seconds = start.elapsed().as_secs_f64();
-        let accel = Accel {
-            triangles,
-            quads,
-            shapes,
-            analytic,
-            analytic_group,
-            quads_from,
-            analytic_from,
-            lone_quad,
-            build_seconds,
-        };
+        let accel =
+            Accel { triangles, quads, shapes, analytic, analytic_group, quads_from, analytic_from, build_seconds };
         Built { accel, order }
     }
 
@@ -281,13 +269,19 @@ impl Accel {
         // quad meets a ray at most once, so a lone quad that is that light cannot shadow it:
         // its tree is not walked (a box test and a packet, which a shadow ray toward a scene's
         // one light quad entered every time).
-        let aims_at_lone_quad = light.is_some() && light == self.lone_quad;
+        let aims_at_lone_quad = light.is_some() && light == self.lone_quad();
         if !aims_at_lone_quad && self.quads.occluded(wide, &r, &ray, tmax) {
             return true;
         }
         let mut shapes = AnyShape { shapes: &self.analytic, ray: &ray, hit: false };
         self.shapes.traverse(wide, &r, &mut { tmax }, &mut shapes);
         shapes.hit || self.triangles.occluded(wide, &r, &ray, tmax)
+    }
+
+    /// The quads' number when there is one quad, as where a scene's only quad is its light.
+    #[inline(always)]
+    fn lone_quad(&self) -> Option<u32> {
+        (self.analytic_from - self.quads_from == 1).then_some(self.quads_from)
     }
 
     /// Where the ray o + t·d of `isect` landed: for packed primitives from the surface
@@ -455,7 +449,7 @@ mod tests {
         let Built { accel, order } = Accel::build(&prims, &vec![0; prims.len()], Vertices::unshared(&prims));
         let number = |input: usize| order.iter().position(|&i| i as usize == input).unwrap() as u32;
         let lone = number(0);
-        assert_eq!(accel.lone_quad, Some(lone));
+        assert_eq!(accel.lone_quad(), Some(lone));
         let light = AreaLight::new(lone, accel.primitive(lone), Vec3::ONE).unwrap();
         let lights = Lights::new(vec![light], None, 10.0);
         let mut shadowed = [0; 2];
@@ -479,7 +473,7 @@ mod tests {
         // meets them.
         let two = [quad, Primitive::Quad { corner: Vec3::new(5.0, 0.0, 5.0), edge1: Vec3::X, edge2: Vec3::Z }];
         let Built { accel, .. } = Accel::build(&two, &[0, 0], Vertices::unshared(&two));
-        assert_eq!(accel.lone_quad, None);
+        assert_eq!(accel.lone_quad(), None);
         assert!(accel.occluded_with(Halves, o, Vec3::Y, f32::INFINITY, None));
     }
 
