@@ -13,13 +13,15 @@
 #[cfg(target_arch = "x86_64")]
 use crate::accel::Avx2;
 use crate::accel::{Halves, NodeTest};
+use crate::batch::Finish;
 use anyhow::{Result, bail};
 
-/// Work that `Isa::run` compiles for one instruction set, given that set's node test (a
-/// generic closure, which Rust's closures cannot be).
+/// Work that `Isa::run` compiles for one instruction set, given that set's node test, which
+/// also takes the wave's glossy batches out of line for it (`batch::Finish`); a generic
+/// closure, which Rust's closures cannot be.
 pub trait Kernel {
     type Output;
-    fn run(self, wide: impl NodeTest) -> Self::Output;
+    fn run(self, wide: impl NodeTest + Finish) -> Self::Output;
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

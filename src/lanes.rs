@@ -120,6 +120,16 @@ impl F8 {
         F8(o)
     }
 
+    /// `f32::min` lane by lane (a NaN loses).
+    #[inline(always)]
+    pub fn min(self, r: F8) -> F8 {
+        let mut o = self.0;
+        for l in 0..WIDTH {
+            o[l] = o[l].min(r.0[l]);
+        }
+        F8(o)
+    }
+
     /// 1 with the sign of each lane (`1f32.copysign`).
     #[inline(always)]
     pub fn sign(self) -> F8 {

@@ -3,7 +3,7 @@
 //! Modules follow the data flow: [`scene`] (files, OBJ/MTL, settings) → [`geometry`] and
 //! [`accel`] (primitives in 8-wide BVHs) → [`shading`] (frames) → [`integrator`] (paths, using
 //! [`brdf`], [`lights`] with [`distribution`], [`sampler`] and [`sampling`]) → [`wave`] (a
-//! tile's paths a stage at a time, the diffuse interactions eight at a time in [`diffuse`]'s
+//! tile's paths a stage at a time, the commonest interactions eight at a time in [`batch`]'s
 //! [`lanes`]) → [`render`] (tiles, passes) → [`film`] → [`image`] → [`output`] (EXR, PNG) → [`parts`] (sample ranges
 //! merged, renders resumed).
 //!
@@ -19,12 +19,13 @@
 
 pub mod accel;
 pub mod albedo;
+pub mod batch;
 pub mod bench;
 pub mod brdf;
 pub mod compare;
 pub mod converge;
-pub mod diffuse;
 pub mod distribution;
+pub mod elementary;
 pub mod figures;
 pub mod film;
 pub mod geometry;

@@ -4,6 +4,7 @@
 //! constant environment is left to BRDF sampling (`Lights::new` says why).
 
 use crate::distribution::{Bin, Distribution1D, Distribution2D, PointSample};
+use crate::elementary::atan2;
 use crate::geometry::{Hit, Primitive, Ray, quad_hit, quad_point, triangle_hit, triangle_point};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
@@ -168,34 +169,6 @@ pub fn direction_to_latlong(d: Vec3) -> Vec2 {
     let phi = atan2(d.z, d.x).rem_euclid(TAU);
     let theta = atan2((d.x * d.x + d.z * d.z).sqrt(), d.y);
     Vec2::new(phi / TAU, theta / PI)
-}
-
-/// atan2(y, x) for finite arguments, in [−π, π] (0 for 0/0), inline: libm's `atan2f` (with
-/// the `atanf` it calls, ~130 instructions) was 14 % of a render under an environment map,
-/// whose every look-up takes two (docs/steps.md). The quotient's arc tangent by the range
-/// reduction and minimax polynomial of Cephes' `atanf` (Moshier; relative error within
-/// 2·10⁻⁷ there, as libm's is within an ulp), the quadrant restored from the signs.
-#[inline(always)]
-fn atan2(y: f32, x: f32) -> f32 {
-    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
-    if x == 0.0 && y == 0.0 {
-        return 0.0;
-    }
-    // |y/x| into [0, tan π/8]: atan a = π/2 − atan(1/a) above tan 3π/8, and
-    // π/4 + atan((a − 1)/(a + 1)) above tan π/8.
-    let a = (y / x).abs();
-    let (base, r) = if a > 2.414_213_6 {
-        (FRAC_PI_2, -1.0 / a)
-    } else if a > 0.414_213_57 {
-        (FRAC_PI_4, (a - 1.0) / (a + 1.0))
-    } else {
-        (0.0, a)
-    };
-    let z = r * r;
-    let atan_a = base + (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * r + r;
-    // atan(y/x) has the quotient's sign; x < 0 turns it by π toward y's side.
-    let t = if x < 0.0 { PI - atan_a } else { atan_a };
-    t.copysign(y)
 }
 
 pub fn latlong_to_direction(uv: Vec2) -> Vec3 {
@@ -390,43 +363,6 @@ impl Lights {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The inline atan2 against f64's on random arguments of every sign and scale and on the
-    /// axes and their signed zeros: within 4·10⁻⁷ rad of the exact angle everywhere, and the
-    /// exact quadrant angles on the axes. The bound: near ±π an ulp is 2.4·10⁻⁷, and there the
-    /// angle is π − atan(|y/x|), whose f32 π is 8.7·10⁻⁸ off and whose difference rounds
-    /// once more (2.8·10⁻⁷ at worst over these 200,000; libm's `atan2f` is within an ulp).
-    /// (Broken on purpose, the quadrant turn for x < 0 left out or the middle reduction
-    /// without its π/4, this fails.)
-    #[test]
-    fn atan2_is_libm_s_to_within_its_rounding() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand::rngs::StdRng::seed_from_u64(2);
-        let mut worst = 0.0f64;
-        for k in 0..200_000 {
-            let scale = |rng: &mut rand::rngs::StdRng| 10f32.powf(rng.random_range(-6.0..6.0));
-            let (mut y, mut x) = (rng.random_range(-1.0f32..1.0), rng.random_range(-1.0f32..1.0));
-            if k % 2 == 0 {
-                (y, x) = (y * scale(&mut rng), x * scale(&mut rng));
-            }
-            let exact = (y as f64).atan2(x as f64);
-            worst = worst.max((atan2(y, x) as f64 - exact).abs());
-        }
-        assert!(worst < 4e-7, "worst error {worst:e} rad");
-        use std::f32::consts::FRAC_PI_2;
-        for (y, x, angle) in [
-            (0.0, 1.0, 0.0),
-            (-0.0, 1.0, -0.0),
-            (1.0, 0.0, FRAC_PI_2),
-            (-1.0, 0.0, -FRAC_PI_2),
-            (1.0, -0.0, FRAC_PI_2),
-            (0.0, -1.0, PI),
-            (-0.0, -1.0, -PI),
-            (0.0, 0.0, 0.0),
-        ] {
-            assert_eq!(atan2(y, x).to_bits(), angle.to_bits(), "atan2({y}, {x})");
-        }
-    }
 
     /// A pixel's 64 Sobol points drawn on two lights of equal power put 32 on each, and those
     /// stay a (0, 5, 2)-net on the light: one point in every cell of each 2^a × 2^(5−a) grid.

@@ -5,6 +5,7 @@
 #[cfg(target_arch = "x86_64")]
 use crate::accel::Avx2;
 use crate::accel::{Halves, NodeTest};
+use crate::batch::Finish;
 use crate::film::{Film, Tile};
 use crate::integrator::Wide;
 use crate::isa::Isa;
@@ -165,12 +166,12 @@ fn render_tile(isa: Isa, scene: &Scene, tile: &mut Tile, samples: std::ops::Rang
 /// `render_tile`'s body, inlined into each instruction set's copy (with the wave's stages and
 /// the integrator's steps), so that all of it is compiled for that set.
 #[inline(always)]
-fn render_tile_for(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>, wide: impl NodeTest) {
+fn render_tile_for(scene: &Scene, tile: &mut Tile, samples: std::ops::Range<u32>, wide: impl NodeTest + Finish) {
     tile.clear();
     let mut wave = Wave::default();
     let tracer = Wide { accel: &scene.accel, wide };
     for k in samples {
-        wave.render(scene, &tracer, tile, k);
+        wave.render(scene, &tracer, wide, tile, k);
     }
 }
 

@@ -1,8 +1,9 @@
 //! Warps from the unit square to directions, each beside its pdf (solid-angle measure).
 
+use crate::elementary::sin_cos_quarter;
+use crate::lanes::{F8, V8};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, FRAC_PI_4};
-use std::ops::{Add, Mul, Sub};
 
 /// The largest f32 below 1: a number rescaled into [0, 1) that rounds up to 1 is kept at it.
 pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
@@ -26,29 +27,28 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
     }
 }
 
-/// sin a and cos a for |a| ≤ π/4, by the minimax polynomials of Cephes' `sinf` and `cosf`
-/// (Moshier; within about an ulp there), inline where libm's `sincosf` reduces any argument
-/// and is a call: that call was 1.8 % of a bunny render's time (docs/steps.md). Generic over
-/// the number type so that the lanes of `crate::lanes::F8` evaluate the same polynomials,
-/// operation for operation.
-#[inline(always)]
-pub(crate) fn sin_cos_quarter<T>(a: T) -> (T, T)
-where
-    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T> + From<f32>,
-{
-    let k = T::from;
-    let z = a * a;
-    let s = ((k(-1.951_529_6e-4) * z + k(8.332_161e-3)) * z - k(1.666_665_5e-1)) * z * a + a;
-    let c = ((k(2.443_315_7e-5) * z - k(1.388_731_6e-3)) * z + k(4.166_664_6e-2)) * z * z - k(0.5) * z + k(1.0);
-    (s, c)
-}
-
 /// Cosine-weighted direction about +z (Malley's method); density `cosine_hemisphere_pdf`.
 #[inline(always)]
 pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
     let d = sample_concentric_disk(u);
     let z = (1.0 - d.length_squared()).max(0.0).sqrt();
     Vec3::new(d.x, d.y, z)
+}
+
+/// `sample_cosine_hemisphere` of eight numbers, a lane each: the concentric map's two wedges
+/// as a select.
+#[inline(always)]
+pub fn sample_cosine_hemisphere8([ux, uy]: [F8; 2]) -> V8 {
+    let (zero, one, two) = (F8::splat(0.0), F8::splat(1.0), F8::splat(2.0));
+    let (ox, oy) = (two * ux - one, two * uy - one);
+    let wide = ox.abs().gt(oy.abs());
+    let (s, c) = sin_cos_quarter(F8::splat(FRAC_PI_4) * (F8::select(wide, oy, ox) / F8::select(wide, ox, oy)));
+    let r = F8::select(wide, ox, oy);
+    let centre = ox.eq(zero) & oy.eq(zero);
+    let x = F8::select(centre, zero, r * F8::select(wide, c, s));
+    let y = F8::select(centre, zero, r * F8::select(wide, s, c));
+    let z = (one - (x * x + y * y)).max(zero).sqrt();
+    V8 { x, y, z }
 }
 
 /// Density of `sample_cosine_hemisphere`: cos θ / π.
@@ -75,22 +75,6 @@ mod tests {
         }
         let rim = sample_concentric_disk(Vec2::new(1.0, 0.5));
         assert!((rim.length() - 1.0).abs() < 1e-6);
-    }
-
-    /// Within 2 ulp of 1 (2.4e-7) of the true sine and cosine over the whole quarter range,
-    /// and exact at 0.
-    #[test]
-    fn sin_cos_quarter_matches_f64_trigonometry() {
-        let n = 100_000;
-        let mut worst = 0.0f64;
-        for k in -n..=n {
-            let a = FRAC_PI_4 * k as f32 / n as f32;
-            let (s, c) = sin_cos_quarter(a);
-            let (s64, c64) = (a as f64).sin_cos();
-            worst = worst.max((s as f64 - s64).abs()).max((c as f64 - c64).abs());
-        }
-        assert!(worst < 2.4e-7, "{worst:e}");
-        assert_eq!(sin_cos_quarter(0.0), (0.0, 1.0));
     }
 
     #[test]

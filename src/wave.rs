@@ -7,7 +7,8 @@
 //! per instruction.
 
 use crate::accel::Intersection;
-use crate::diffuse::Diffuse8;
+use crate::batch::{Batch, Finish, Lambert8};
+use crate::brdf::AshikhminShirley8;
 use crate::film::{AovSums, PixelSums, Tile};
 use crate::integrator::{Numbers, Path, Shadow, Tracer, pixel_number};
 use crate::sampler::{LANES, SampleSamplers, Sampler};
@@ -31,14 +32,15 @@ pub struct Wave {
     light: Vec<Vec2>,
     brdf: Vec<Vec2>,
     roulette: Vec<f32>,
-    diffuse: Diffuse8,
+    diffuse: Batch<Lambert8>,
+    glossy: Batch<AshikhminShirley8>,
 }
 
 impl Wave {
-    /// Sample `k` of every pixel of `tile`, its rays answered by `tracer`, added to the
-    /// tile's sums.
+    /// Sample `k` of every pixel of `tile`, its rays answered by `tracer` and its glossy
+    /// batches taken out of line for `isa`'s instruction set, added to the tile's sums.
     #[inline(always)]
-    pub fn render(&mut self, scene: &Scene, tracer: &impl Tracer, tile: &mut Tile, k: u32) {
+    pub fn render(&mut self, scene: &Scene, tracer: &impl Tracer, isa: impl Finish, tile: &mut Tile, k: u32) {
         // Sized for the tile once, where growing them push by push cost 1.8 % of a bunny render.
         let n = (tile.width * tile.height) as usize;
         // Each round's lists hold at most one entry a path: sized once, so that a later wave
@@ -81,12 +83,12 @@ impl Wave {
                     self.roulette.push(self.samplers[i as usize].get1());
                 }
             }
-            // Interactions: the diffuse ones eight at a time (`Diffuse8`), the rest path by
-            // path. The order in which paths join `next` and `shadows` changes nothing: each
+            // Interactions: Lambert's and Ashikhmin–Shirley's eight at a time in a batch of
+            // each (`Batch`), the rest path by path. The order in which paths join `next` and `shadows` changes nothing: each
             // draws from its own sampler and adds to its own pixel.
             self.shadows.clear();
             self.next.clear();
-            let diffuse = &mut self.diffuse;
+            let (diffuse, glossy) = (&mut self.diffuse, &mut self.glossy);
             for (n, (&i, &isect)) in self.live.iter().zip(&self.hits).enumerate() {
                 let u = if drawn {
                     Numbers {
@@ -97,14 +99,20 @@ impl Wave {
                 } else {
                     Numbers::default()
                 };
-                if drawn
-                    && let Some(isect) = &isect
-                    && diffuse.push(scene, i, &self.paths[i as usize], isect, u)
-                {
-                    if diffuse.is_full() {
-                        diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+                if drawn && let Some(isect) = &isect {
+                    let path = &self.paths[i as usize];
+                    if diffuse.push(scene, i, path, isect, u) {
+                        if diffuse.is_full() {
+                            diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+                        }
+                        continue;
                     }
-                    continue;
+                    if glossy.push(scene, i, path, isect, u) {
+                        if glossy.is_full() {
+                            isa.finish(glossy, scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+                        }
+                        continue;
+                    }
                 }
                 let step = self.paths[i as usize].interact(scene, isect, depth, u);
                 if let Some(shadow) = step.shadow {
@@ -115,6 +123,7 @@ impl Wave {
                 }
             }
             diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+            isa.finish(glossy, scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
             // Shadow rays.
             for &(i, Shadow { ray, contribution, light }) in &self.shadows {
                 if !tracer.occluded(ray.o, ray.d, ray.tmax, light) {

@@ -4,6 +4,7 @@
 //! that the test harness's own allocations elsewhere do not count.
 
 use glam::Vec2;
+use lobe::accel::Halves;
 use lobe::film::Tile;
 use lobe::integrator::trace;
 use lobe::sampler::{Sampler, SamplerKind};
@@ -75,10 +76,10 @@ fn a_grown_wave_allocates_nothing() {
     let scene = Scene::load(&root.join("scenes/default.toml"), &Overrides::default()).unwrap();
     let mut tile = Tile::new(96, 64, 16, 16, true);
     let mut wave = Wave::default();
-    wave.render(&scene, &scene.accel, &mut tile, 0);
+    wave.render(&scene, &scene.accel, Halves, &mut tile, 0);
     let before = ALLOCATIONS.with(Cell::get);
     for k in 1..4 {
-        wave.render(&scene, &scene.accel, &mut tile, k);
+        wave.render(&scene, &scene.accel, Halves, &mut tile, k);
     }
     assert_eq!(ALLOCATIONS.with(Cell::get) - before, 0);
     assert!(tile.rays > 3 * 256, "the paths went somewhere ({} rays)", tile.rays);

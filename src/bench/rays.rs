@@ -3,6 +3,7 @@
 //! intersection only; BVH build times; and the batches written out for another ray tracer.
 
 use crate::accel::{Accel, NodeTest, Vertices};
+use crate::batch::Finish;
 use crate::geometry::{Primitive, Ray, bounds_of};
 use crate::isa::{Isa, Kernel};
 use crate::render::{self, Options};
@@ -117,7 +118,7 @@ struct CountHits<'a> {
 impl Kernel for CountHits<'_> {
     type Output = usize;
     #[inline(always)]
-    fn run(self, wide: impl NodeTest) -> usize {
+    fn run(self, wide: impl NodeTest + Finish) -> usize {
         let mut hits = 0;
         for r in self.rays {
             hits += if self.shadow {

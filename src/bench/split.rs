@@ -1,6 +1,7 @@
 //! A render's time split into its tracing and the rest, behind `cargo bench --bench split`.
 
 use crate::accel::{Accel, Halves, NodeTest};
+use crate::batch::Finish;
 use crate::film::Tile;
 use crate::geometry::Ray;
 use crate::integrator::{Tracer, Wide};
@@ -57,13 +58,13 @@ impl Tracer for RayLog<'_> {
 
 /// Every sample of every pixel of `scene`, tile by tile and wave by wave as `render` takes
 /// them (without the film), its rays answered by `tracer`.
-fn render_samples(scene: &Scene, tracer: &impl Tracer) {
+fn render_samples(scene: &Scene, tracer: &impl Tracer, isa: impl Finish) {
     let s = &scene.settings;
     let mut wave = Wave::default();
     for (x0, y0, w, h) in render::tiles(s.width, s.height) {
         let mut tile = Tile::new(x0, y0, w, h, false);
         for k in 0..s.spp {
-            wave.render(scene, tracer, &mut tile, k);
+            wave.render(scene, tracer, isa, &mut tile, k);
         }
         std::hint::black_box(&tile);
     }
@@ -78,8 +79,8 @@ struct Render<'a> {
 impl Kernel for Render<'_> {
     type Output = ();
     #[inline(always)]
-    fn run(self, wide: impl NodeTest) {
-        render_samples(self.scene, &Wide { accel: &self.scene.accel, wide });
+    fn run(self, wide: impl NodeTest + Finish) {
+        render_samples(self.scene, &Wide { accel: &self.scene.accel, wide }, wide);
     }
 }
 
@@ -92,7 +93,7 @@ struct Replay<'a> {
 impl Kernel for Replay<'_> {
     type Output = ();
     #[inline(always)]
-    fn run(self, wide: impl NodeTest) {
+    fn run(self, wide: impl NodeTest + Finish) {
         for &(r, asked) in self.rays {
             match asked {
                 Asked::Shadow { light } => {
@@ -112,7 +113,7 @@ pub fn tracing_split(scene: &Scene, repeats: u32) -> Result<TracingSplit> {
     // Both halves compiled for the instruction set a render takes, as a render's are.
     let isa = Isa::from_env()?;
     let log = RayLog { accel: &scene.accel, rays: Default::default() };
-    render_samples(scene, &log);
+    render_samples(scene, &log, Halves);
     let rays = log.rays.into_inner();
     let seconds = |f: &dyn Fn()| {
         let start = Instant::now();

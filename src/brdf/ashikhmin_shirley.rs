@@ -8,10 +8,15 @@
 //! | `nu` | Phong-like exponent along the tangent `u` (the frame's x) | [0, 1e30] |
 //! | `nv` | Phong-like exponent along `v` (the frame's y) | [0, 1e30] |
 
+mod lanes;
+
+pub use lanes::AshikhminShirley8;
+
 use super::{BrdfEval, BrdfSample, Lobe, ParamError, Sampling, check_exponent, check_reflectance};
+use crate::elementary::{exp, exp_m1, ln, ln_1p, sin_cos_half_pi};
 use crate::sampling::{ONE_MINUS_EPSILON, cosine_hemisphere_pdf, reflect, sample_cosine_hemisphere};
 use glam::{Vec2, Vec3};
-use std::f32::consts::{FRAC_PI_2, PI};
+use std::f32::consts::PI;
 
 /// The share of cosine samples the `lobe` strategy keeps on a material with a diffuse term: a
 /// defensive floor (Hesterberg 1995). The lobe alone has a density that underflows f32 away
@@ -160,19 +165,9 @@ impl AshikhminShirley {
         self.diffuse * (diffuse_falloff(wo.z) * diffuse_falloff(wi.z))
     }
 
-    /// (n·h)^E with E = (nu (h·u)² + nv (h·v)²) / (1 - (h·n)²) (eq. 4), evaluated as
-    /// exp(E ln cos θh). Near the pole ln cos θh = ½ ln(1 - s²) with s² = (h·u)² + (h·v)²
-    /// = sin²θh, accurate in f32 for exponents far beyond where `powf(n·h, E)` rounds n·h to
-    /// 1; near the horizon ln(h·n) itself, since there 1 - s² has lost its digits. Exactly 1
-    /// at h = n, never 0/0.
+    /// (n·h)^E (eq. 4): `lobe_power`.
     fn lobe_power(&self, h: Vec3) -> f32 {
-        let a = self.nu * h.x * h.x + self.nv * h.y * h.y; // E · sin²θh
-        if a == 0.0 {
-            return 1.0;
-        }
-        let s2 = h.x * h.x + h.y * h.y;
-        let ln_cos = if s2 < 0.5 { 0.5 * (-s2).ln_1p() } else { h.z.max(0.0).ln() };
-        (a / s2 * ln_cos).exp()
+        lobe_power(self.nu, self.nv, h)
     }
 
     /// p_h(h) = sqrt((nu + 1)(nv + 1)) / (2π) · (n·h)^E, the density of
@@ -184,44 +179,15 @@ impl AshikhminShirley {
         4.0 * self.spec_norm * self.lobe_power(h)
     }
 
-    /// Draws a half vector with density p_h (eqs. 9, 10), over the whole hemisphere by
-    /// mirroring the first-quadrant map into the other three quarters of `u.x`.
+    /// Draws a half vector with density p_h (eqs. 9, 10): `sample_half_vector`.
     #[inline(always)]
     pub fn sample_half_vector(&self, u: Vec2) -> Vec3 {
-        let (cos_phi, sin_phi) = self.sample_azimuth(u.x);
-        let e = self.nu * cos_phi * cos_phi + self.nv * sin_phi * sin_phi;
-        // Eq. 10, cos θ = (1 - ξ2)^(1/(E+1)), in logs so that sin²θ = 1 - cos²θ does not
-        // cancel to 0 in f32 when cos θ rounds to 1 (large E).
-        let ln_cos = (-u.y).ln_1p() / (e + 1.0);
-        let cos_theta = ln_cos.exp();
-        let sin_theta = (-(2.0 * ln_cos).exp_m1()).max(0.0).sqrt();
-        Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, cos_theta)
+        sample_half_vector(self.nu, self.nv, self.sqrt_nu1, self.sqrt_nv1, u)
     }
 
-    /// (cos φ, sin φ) from eq. 9 in each quarter: q = 0 gives φ(t), q = 1 gives π - φ(1 - t),
-    /// q = 2 gives π + φ(t), q = 3 gives 2π - φ(1 - t): mirrored, so continuous at the seams.
-    // Inlined into the path loop, as `sample` is: out of line it ran as SSE2 code under every
-    // instruction set's copy of the loop (`crate::isa`), 0.8 % of a glossy bunny-ground render.
-    #[inline(always)]
-    fn sample_azimuth(&self, u: f32) -> (f32, f32) {
-        let x = 4.0 * u;
-        let q = (x as u32).min(3);
-        let t = x - q as f32;
-        // The odd quarters mirror t, the middle two negate the cosine and the last two the sine:
-        // one call of the first quarter's map, whichever the quarter.
-        let (c, s) = self.first_quadrant_azimuth(if q & 1 == 1 { 1.0 - t } else { t });
-        (if q == 1 || q == 2 { -c } else { c }, if q >= 2 { -s } else { s })
-    }
-
-    /// Eq. 9, φ = atan(sqrt((nu+1)/(nv+1)) tan(πt/2)), written as the atan2 of its sine and
-    /// cosine parts so that t = 1 gives φ = π/2 rather than atan(∞).
-    #[inline(always)]
+    /// Eq. 9 in the first quadrant: `first_quadrant_azimuth`.
     pub fn first_quadrant_azimuth(&self, t: f32) -> (f32, f32) {
-        let (s, c) = (FRAC_PI_2 * t).sin_cos();
-        let x = self.sqrt_nv1 * c;
-        let y = self.sqrt_nu1 * s;
-        let r = (x * x + y * y).sqrt();
-        (x / r, y / r)
+        first_quadrant_azimuth(self.sqrt_nu1, self.sqrt_nv1, t)
     }
 
     /// p(k2) = p_h(h) / (4 (k1·h)) (eq. 8), with k1·h passed in.
@@ -348,10 +314,10 @@ impl AshikhminShirley {
 }
 
 /// The half vector of a direction pair with k·h and 1 - k·h computed without cancellation.
-struct HalfVector {
-    h: Vec3,
-    k_dot_h: f32,
-    one_minus_k_dot_h: f32,
+pub(crate) struct HalfVector {
+    pub(crate) h: Vec3,
+    pub(crate) k_dot_h: f32,
+    pub(crate) one_minus_k_dot_h: f32,
 }
 
 impl HalfVector {
@@ -359,7 +325,8 @@ impl HalfVector {
     /// `wo.dot(h)`, both stay accurate when k1 and k2 are nearly opposite (grazing, where the
     /// dot product cancels) or nearly equal (retro-reflection, where 1 - k·h cancels), and
     /// both are symmetric in k1, k2, so reciprocity holds to the bit.
-    fn new(k1: Vec3, k2: Vec3) -> Self {
+    #[inline(always)]
+    pub(crate) fn new(k1: Vec3, k2: Vec3) -> Self {
         let sum = k1 + k2;
         let length = sum.length();
         let k_dot_h = 0.5 * length;
@@ -367,7 +334,63 @@ impl HalfVector {
     }
 }
 
+/// (n·h)^E with E = (nu (h·u)² + nv (h·v)²) / (1 - (h·n)²) (eq. 4), evaluated as
+/// exp(E ln cos θh). Near the pole ln cos θh = ½ ln(1 - s²) with s² = (h·u)² + (h·v)²
+/// = sin²θh, accurate in f32 for exponents far beyond where `powf(n·h, E)` rounds n·h to
+/// 1; near the horizon ln(h·n) itself, since there 1 - s² has lost its digits. Exactly 1
+/// at h = n, never 0/0. Both logarithms are taken and one kept, a select where a branch
+/// would go either way, so that lanes compute it as one path does (`lanes`).
+#[inline(always)]
+pub(crate) fn lobe_power(nu: f32, nv: f32, h: Vec3) -> f32 {
+    let a = nu * h.x * h.x + nv * h.y * h.y; // E · sin²θh
+    let s2 = h.x * h.x + h.y * h.y;
+    let (near_pole, near_horizon) = (0.5 * ln_1p(-s2), ln(h.z.max(0.0)));
+    let ln_cos = if s2 < 0.5 { near_pole } else { near_horizon };
+    let power = exp(a / s2 * ln_cos);
+    if a == 0.0 { 1.0 } else { power }
+}
+
+/// A half vector with density p_h (eqs. 9, 10) for exponents nu, nv (and √(nu + 1),
+/// √(nv + 1)), over the whole hemisphere by mirroring the first-quadrant map into the
+/// other three quarters of `u.x`.
+#[inline(always)]
+pub(crate) fn sample_half_vector(nu: f32, nv: f32, sqrt_nu1: f32, sqrt_nv1: f32, u: Vec2) -> Vec3 {
+    let (cos_phi, sin_phi) = sample_azimuth(sqrt_nu1, sqrt_nv1, u.x);
+    let e = nu * cos_phi * cos_phi + nv * sin_phi * sin_phi;
+    // Eq. 10, cos θ = (1 - ξ2)^(1/(E+1)), in logs so that sin²θ = 1 - cos²θ does not
+    // cancel to 0 in f32 when cos θ rounds to 1 (large E).
+    let ln_cos = ln_1p(-u.y) / (e + 1.0);
+    let cos_theta = exp(ln_cos);
+    let sin_theta = (-exp_m1(2.0 * ln_cos)).max(0.0).sqrt();
+    Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, cos_theta)
+}
+
+/// (cos φ, sin φ) from eq. 9 in each quarter: q = 0 gives φ(t), q = 1 gives π - φ(1 - t),
+/// q = 2 gives π + φ(t), q = 3 gives 2π - φ(1 - t): mirrored, so continuous at the seams.
+#[inline(always)]
+fn sample_azimuth(sqrt_nu1: f32, sqrt_nv1: f32, u: f32) -> (f32, f32) {
+    let x = 4.0 * u;
+    let q = (x as u32).min(3);
+    let t = x - q as f32;
+    // The odd quarters mirror t, the middle two negate the cosine and the last two the sine:
+    // one call of the first quarter's map, whichever the quarter.
+    let (c, s) = first_quadrant_azimuth(sqrt_nu1, sqrt_nv1, if q & 1 == 1 { 1.0 - t } else { t });
+    (if q == 1 || q == 2 { -c } else { c }, if q >= 2 { -s } else { s })
+}
+
+/// Eq. 9, φ = atan(sqrt((nu+1)/(nv+1)) tan(πt/2)), written as the atan2 of its sine and
+/// cosine parts so that t = 1 gives φ = π/2 rather than atan(∞).
+#[inline(always)]
+fn first_quadrant_azimuth(sqrt_nu1: f32, sqrt_nv1: f32, t: f32) -> (f32, f32) {
+    let (s, c) = sin_cos_half_pi(t);
+    let x = sqrt_nv1 * c;
+    let y = sqrt_nu1 * s;
+    let r = (x * x + y * y).sqrt();
+    (x / r, y / r)
+}
+
 /// Schlick's approximation F(c) = Rs + (1 - Rs)(1 - c)^5 (eq. 3), from 1 - c.
+#[inline(always)]
 pub fn schlick_fresnel(rs: Vec3, one_minus_cos: f32) -> Vec3 {
     let m = one_minus_cos.clamp(0.0, 1.0);
     let m2 = m * m;
@@ -375,7 +398,8 @@ pub fn schlick_fresnel(rs: Vec3, one_minus_cos: f32) -> Vec3 {
 }
 
 /// 1 - (1 - c/2)^5, the factor of eq. 5 that fades the diffuse term toward grazing.
-fn diffuse_falloff(cos: f32) -> f32 {
+#[inline(always)]
+pub(crate) fn diffuse_falloff(cos: f32) -> f32 {
     let m = 1.0 - 0.5 * cos;
     let m2 = m * m;
     1.0 - m2 * m2 * m
@@ -426,13 +450,13 @@ mod tests {
         let m = metal(10.0, 100.0);
         for q in 1..4 {
             let seam = q as f32 / 4.0;
-            let (c0, s0) = m.sample_azimuth(seam - 1e-6);
-            let (c1, s1) = m.sample_azimuth(seam);
+            let (c0, s0) = sample_azimuth(m.sqrt_nu1, m.sqrt_nv1, seam - 1e-6);
+            let (c1, s1) = sample_azimuth(m.sqrt_nu1, m.sqrt_nv1, seam);
             assert!((c0 - c1).abs() < 1e-4 && (s0 - s1).abs() < 1e-4, "seam {q}");
         }
         // Mirror symmetry: u and 1/2 - u give φ and π - φ.
-        let (c, s) = m.sample_azimuth(0.1);
-        let (cm, sm) = m.sample_azimuth(0.4);
+        let (c, s) = sample_azimuth(m.sqrt_nu1, m.sqrt_nv1, 0.1);
+        let (cm, sm) = sample_azimuth(m.sqrt_nu1, m.sqrt_nv1, 0.4);
         assert!((c + cm).abs() < 1e-5 && (s - sm).abs() < 1e-5);
     }
 

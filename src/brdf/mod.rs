@@ -14,9 +14,10 @@
 mod ashikhmin_shirley;
 mod lambert;
 
-pub use ashikhmin_shirley::AshikhminShirley;
+pub use ashikhmin_shirley::{AshikhminShirley, AshikhminShirley8};
 pub use lambert::Lambert;
 
+use crate::lanes::{F8, M8, V8};
 use glam::{Vec2, Vec3};
 
 /// How directions are drawn at a hit on an Ashikhmin–Shirley surface. All are unbiased
@@ -103,6 +104,22 @@ pub struct BrdfEval {
 
 impl BrdfEval {
     const ZERO: BrdfEval = BrdfEval { f: Vec3::ZERO, pdf: 0.0 };
+}
+
+/// `BrdfEval` of eight direction pairs, a lane each.
+#[derive(Clone, Copy, Debug)]
+pub struct BrdfEval8 {
+    pub f: V8,
+    pub pdf: F8,
+}
+
+/// `BrdfSample` of eight draws, a lane each: `valid` where the scalar `sample` gives one.
+#[derive(Clone, Copy, Debug)]
+pub struct BrdfSample8 {
+    pub wi: V8,
+    pub f: V8,
+    pub pdf: F8,
+    pub valid: M8,
 }
 
 /// A closed set of materials; `match` dispatch, no trait objects on the hot path.

@@ -5,8 +5,8 @@
 //! a sky (the default scene), a closed room of triangles with no environment, a mesh on a
 //! ground of two triangles under a sky, roulette and clamping, a textured mesh lit by an
 //! environment map, and a mesh with vertex normals under an emitting OBJ triangle and a quad
-//! light, with roulette (the diffuse interactions the wave takes eight at a time,
-//! `lobe::diffuse`, reach each of their branches there).
+//! light, with roulette, and brushed lobes by every tangent rule (the interactions the wave
+//! takes eight at a time, `lobe::batch`, reach each of their branches there).
 
 use super::temp_dir;
 use lobe::film::{AovSums, PixelSums};
@@ -99,6 +99,29 @@ fn the_wave_renders_what_the_one_path_loop_traces() {
         ("scenes/bench/cornell-closed.toml", &[][..]),
         ("scenes/bench/bunny-ground.toml", &[][..]),
         ("scenes/default.toml", &["render.rr_depth=1", "render.clamp=0.5", "render.max_bounces=5"][..]),
+        // The bench's glossy variants: a brushed metal, and a coated one, on triangles.
+        (
+            "scenes/bench/bunny-ground.toml",
+            &[
+                "materials.object.type=\"ashikhmin-shirley\"",
+                "materials.object.rs=0.8",
+                "materials.object.nu=100.0",
+                "materials.object.nv=10.0",
+                "materials.object.rd=0.0",
+            ][..],
+        ),
+        (
+            "scenes/bench/cornell-closed.toml",
+            &[
+                "materials.object.type=\"ashikhmin-shirley\"",
+                "materials.object.rs=0.8",
+                "materials.object.nu=100.0",
+                "materials.object.nv=10.0",
+                "materials.object.rd=0.3",
+            ][..],
+        ),
+        // A strategy the batches leave to the one-path code.
+        ("scenes/default.toml", &["render.sampling=\"lobe\""][..]),
     ] {
         // 21 × 19: a full 16 × 16 tile and partial ones beside it, of 5 × 16, 16 × 3 and
         // 5 × 3 pixels: whole groups of `LANES` camera paths and the pixels left over.
@@ -113,6 +136,90 @@ fn the_wave_renders_what_the_one_path_loop_traces() {
     }
     assert_wave_is_trace("textured quad under an environment map", &textured_scene_in_an_environment_map());
     assert_wave_is_trace("smooth mesh under a triangle and a quad light", &smooth_mesh_under_two_lights());
+    assert_wave_is_trace("brushed quads and meshes by every tangent rule", &brushed_by_every_tangent_rule());
+}
+
+/// Brushed Ashikhmin–Shirley surfaces of every tangent rule: quads along a direction, one
+/// turned by a tangent rotation, a coated one; a mesh with texture coordinates brushed along
+/// them (`tangent = "uv"`, which the batches leave to the one-path code) and the same mesh
+/// brushed around an axis; an isotropic metal sphere; under a quad light and a sky.
+fn brushed_by_every_tangent_rule() -> Scene {
+    let dir = temp_dir("wave-brushed");
+    std::fs::write(
+        dir.join("roof.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 1 0.6 1\nv -1 0.6 1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
+    )
+    .unwrap();
+    let text = r#"
+[camera]
+position = [0.4, 2.2, 3.4]
+look_at = [0.0, 0.2, 0.0]
+fov_y = 60.0
+[film]
+width = 20
+height = 20
+[render]
+spp = 3
+[environment]
+radiance = 0.2
+[materials.brushed]
+type = "ashikhmin-shirley"
+rs = 0.8
+nu = 5.0
+nv = 200.0
+[materials.coated]
+type = "ashikhmin-shirley"
+rs = 0.05
+rd = [0.6, 0.3, 0.2]
+nu = 300.0
+nv = 20.0
+[materials.mirror]
+type = "ashikhmin-shirley"
+rs = 0.9
+nu = 50.0
+nv = 50.0
+[[shapes]]
+type = "quad"
+corner = [-2.0, 0.0, 2.0]
+edge1 = [4.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, -4.0]
+material = "brushed"
+tangent = { along = [1.0, 0.0, 1.0] }
+tangent_rotation = 30.0
+[[shapes]]
+type = "quad"
+corner = [-2.0, 0.0, -2.0]
+edge1 = [4.0, 0.0, 0.0]
+edge2 = [0.0, 2.0, 0.0]
+material = "coated"
+[[shapes]]
+type = "mesh"
+file = "roof.obj"
+translate = [-0.9, 0.1, 0.0]
+scale = 0.5
+material = "brushed"
+tangent = "uv"
+[[shapes]]
+type = "mesh"
+file = "roof.obj"
+translate = [0.9, 0.1, 0.0]
+scale = 0.5
+material = "coated"
+tangent = { around = [0.0, 1.0, 0.0] }
+tangent_rotation = -50.0
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.4, 0.6]
+radius = 0.35
+material = "mirror"
+[[lights]]
+type = "quad"
+corner = [-0.5, 2.5, -0.5]
+edge1 = [1.0, 0.0, 0.0]
+edge2 = [0.0, 0.0, 1.0]
+radiance = [5.0, 5.0, 5.0]
+"#;
+    Scene::parse(text, &dir.join("s.toml"), &Overrides::default()).unwrap_or_else(|e| panic!("{e:#}"))
 }
 
 /// A tent of four Lambert triangles with vertex normals, bent so that some shading normals
