@@ -3,8 +3,8 @@
 //! numbers, interactions, shadow rays), where `integrator::trace` takes one path's rays one
 //! after the other. Each path does what `trace` would do with it, number for number and bit
 //! for bit (`tests/render/wave.rs`); what changes is the order of the work, so that each stage
-//! is one loop over many paths, and some of them (camera rays, numbers) work on `LANES` paths
-//! per instruction.
+//! is one loop over many paths, and some of them (camera rays, numbers, the commonest
+//! interactions: `crate::batch`) work on `LANES` paths per instruction.
 
 use crate::accel::Intersection;
 use crate::batch::{Batch, Finish, Lambert8};
@@ -32,6 +32,7 @@ pub struct Wave {
     light: Vec<Vec2>,
     brdf: Vec<Vec2>,
     roulette: Vec<f32>,
+    /// The interactions taken eight at a time, Lambert's and Ashikhmin–Shirley's.
     diffuse: Batch<Lambert8>,
     glossy: Batch<AshikhminShirley8>,
 }
@@ -84,8 +85,9 @@ impl Wave {
                 }
             }
             // Interactions: Lambert's and Ashikhmin–Shirley's eight at a time in a batch of
-            // each (`Batch`), the rest path by path. The order in which paths join `next` and `shadows` changes nothing: each
-            // draws from its own sampler and adds to its own pixel.
+            // each (`Batch`), the rest path by path. The order in which paths join `next` and
+            // `shadows` changes nothing: each draws from its own sampler and adds to its own
+            // pixel.
             self.shadows.clear();
             self.next.clear();
             let (diffuse, glossy) = (&mut self.diffuse, &mut self.glossy);
