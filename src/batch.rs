@@ -140,59 +140,36 @@ impl LaneBrdf for AshikhminShirley8 {
 /// render loop, as the Lambert batch is, it made the release build take 5.8 minutes where it
 /// took 1.2; a call a batch of eight interactions costs no time that measures (docs/steps.md).
 pub trait Finish: Copy {
-    #[allow(clippy::too_many_arguments)]
-    fn finish<B: LaneBrdf>(
-        self,
-        batch: &mut Batch<B>,
-        scene: &Scene,
-        depth: u32,
-        paths: &mut [Path],
-        shadows: &mut Vec<(u32, Shadow)>,
-        next: &mut Vec<u32>,
-    );
+    fn finish<B: LaneBrdf>(self, batch: &mut Batch<B>, scene: &Scene, depth: u32, round: &mut Round);
 }
 
 impl Finish for Halves {
     #[inline(never)]
-    fn finish<B: LaneBrdf>(
-        self,
-        batch: &mut Batch<B>,
-        scene: &Scene,
-        depth: u32,
-        paths: &mut [Path],
-        shadows: &mut Vec<(u32, Shadow)>,
-        next: &mut Vec<u32>,
-    ) {
-        batch.finish(scene, depth, paths, shadows, next);
+    fn finish<B: LaneBrdf>(self, batch: &mut Batch<B>, scene: &Scene, depth: u32, round: &mut Round) {
+        batch.finish(scene, depth, round);
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 impl Finish for Avx2 {
     #[inline(always)]
-    fn finish<B: LaneBrdf>(
-        self,
-        batch: &mut Batch<B>,
-        scene: &Scene,
-        depth: u32,
-        paths: &mut [Path],
-        shadows: &mut Vec<(u32, Shadow)>,
-        next: &mut Vec<u32>,
-    ) {
+    fn finish<B: LaneBrdf>(self, batch: &mut Batch<B>, scene: &Scene, depth: u32, round: &mut Round) {
         #[target_feature(enable = "avx2")]
-        fn avx2<B: LaneBrdf>(
-            batch: &mut Batch<B>,
-            scene: &Scene,
-            depth: u32,
-            paths: &mut [Path],
-            shadows: &mut Vec<(u32, Shadow)>,
-            next: &mut Vec<u32>,
-        ) {
-            batch.finish(scene, depth, paths, shadows, next);
+        fn avx2<B: LaneBrdf>(batch: &mut Batch<B>, scene: &Scene, depth: u32, round: &mut Round) {
+            batch.finish(scene, depth, round);
         }
         // SAFETY: an `Avx2` exists only on a CPU with AVX2 (`Avx2::new`).
-        unsafe { avx2(batch, scene, depth, paths, shadows, next) }
+        unsafe { avx2(batch, scene, depth, round) }
     }
+}
+
+/// A wave's paths and the lists a round of their interactions fills (`crate::wave`): the
+/// shadow rays asked for, with the path that asked, and the paths that go on.
+#[derive(Default)]
+pub struct Round {
+    pub paths: Vec<Path>,
+    pub shadows: Vec<(u32, Shadow)>,
+    pub next: Vec<u32>,
 }
 
 /// The one index every entry of `index` holds, if they all hold one.
@@ -324,18 +301,11 @@ impl<B: LaneBrdf> Batch<B> {
         true
     }
 
-    /// The lanes' interactions at `depth`, written back to their paths as `Path::interact`
-    /// would: the shadow rays they ask for go to `shadows`, and the paths that go on to
-    /// `next`. Leaves the lanes empty.
+    /// The lanes' interactions at `depth`, written back to their paths in `round` as
+    /// `Path::interact` would: the shadow rays they ask for go to its `shadows`, and the
+    /// paths that go on to its `next`. Leaves the lanes empty.
     #[inline(always)]
-    pub fn finish(
-        &mut self,
-        scene: &Scene,
-        depth: u32,
-        paths: &mut [Path],
-        shadows: &mut Vec<(u32, Shadow)>,
-        next: &mut Vec<u32>,
-    ) {
+    pub fn finish(&mut self, scene: &Scene, depth: u32, round: &mut Round) {
         if self.len == 0 {
             return;
         }
@@ -395,7 +365,7 @@ impl<B: LaneBrdf> Batch<B> {
         let roulette = Numbers::roulette_at(&scene.settings, depth);
         for l in 0..std::mem::take(&mut self.len) {
             let i = self.path[l];
-            let path = &mut paths[i as usize];
+            let path = &mut round.paths[i as usize];
             let out = &mut path.out;
             out.rays += 1;
             if depth == 0 {
@@ -406,7 +376,7 @@ impl<B: LaneBrdf> Batch<B> {
                 out.rays += 1;
                 let ray = Ray { o: shadow_o.get(l), d: shadow_d.get(l), tmax: shadow_tmax.0[l] };
                 let light = Some(scene.lights.area[self.light_index[l] as usize].primitive);
-                shadows.push((i, Shadow { ray, contribution: contribution.get(l), light }));
+                round.shadows.push((i, Shadow { ray, contribution: contribution.get(l), light }));
             }
             if !goes_on.lane(l) {
                 continue;
@@ -422,7 +392,7 @@ impl<B: LaneBrdf> Batch<B> {
                 beta /= q;
             }
             path.beta = beta;
-            next.push(i);
+            round.next.push(i);
         }
     }
 

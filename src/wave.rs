@@ -7,7 +7,7 @@
 //! interactions: `crate::batch`) work on `LANES` paths per instruction.
 
 use crate::accel::Intersection;
-use crate::batch::{Batch, Finish, Lambert8};
+use crate::batch::{Batch, Finish, Lambert8, Round};
 use crate::brdf::AshikhminShirley8;
 use crate::film::{AovSums, PixelSums, Tile};
 use crate::integrator::{Numbers, Path, Shadow, Tracer, pixel_number};
@@ -19,15 +19,12 @@ use glam::Vec2;
 /// nothing once they have grown to a tile's size.
 #[derive(Default)]
 pub struct Wave {
-    paths: Vec<Path>,
+    round: Round,
     samplers: Vec<Sampler>,
     /// The paths still going, by index, in the order they started.
     live: Vec<u32>,
-    next: Vec<u32>,
     /// The closest hit of each live path's ray.
     hits: Vec<Option<Intersection>>,
-    /// Shadow rays asked for in this round, with the path that asked.
-    shadows: Vec<(u32, Shadow)>,
     /// Each live path's numbers for this round's interaction, by kind (`Numbers`).
     light: Vec<Vec2>,
     brdf: Vec<Vec2>,
@@ -46,12 +43,12 @@ impl Wave {
         let n = (tile.width * tile.height) as usize;
         // Each round's lists hold at most one entry a path: sized once, so that a later wave
         // with more of its paths alive at some round does not grow them.
-        reset(&mut self.paths, n);
+        reset(&mut self.round.paths, n);
         reset(&mut self.samplers, n);
         reset(&mut self.live, n);
-        reset(&mut self.next, n);
+        reset(&mut self.round.next, n);
         reset(&mut self.hits, n);
-        reset(&mut self.shadows, n);
+        reset(&mut self.round.shadows, n);
         reset(&mut self.light, n);
         reset(&mut self.brdf, n);
         reset(&mut self.roulette, n);
@@ -68,7 +65,7 @@ impl Wave {
             // A loop, not `extend` over a map: LLVM left the adapter's fold out of line,
             // where it is compiled for the baseline instruction set, not this path's.
             for &i in &self.live {
-                let p = &self.paths[i as usize];
+                let p = &self.round.paths[i as usize];
                 self.hits.push(tracer.intersect(p.o, p.d, f32::INFINITY));
             }
             // The interactions' numbers, kind by kind in the order each path draws them.
@@ -88,8 +85,8 @@ impl Wave {
             // each (`Batch`), the rest path by path. The order in which paths join `next` and
             // `shadows` changes nothing: each draws from its own sampler and adds to its own
             // pixel.
-            self.shadows.clear();
-            self.next.clear();
+            self.round.shadows.clear();
+            self.round.next.clear();
             let (diffuse, glossy) = (&mut self.diffuse, &mut self.glossy);
             for (n, (&i, &isect)) in self.live.iter().zip(&self.hits).enumerate() {
                 let u = if drawn {
@@ -102,39 +99,39 @@ impl Wave {
                     Numbers::default()
                 };
                 if drawn && let Some(isect) = &isect {
-                    let path = &self.paths[i as usize];
+                    let path = &self.round.paths[i as usize];
                     if diffuse.push(scene, i, path, isect, u) {
                         if diffuse.is_full() {
-                            diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+                            diffuse.finish(scene, depth, &mut self.round);
                         }
                         continue;
                     }
                     if glossy.push(scene, i, path, isect, u) {
                         if glossy.is_full() {
-                            isa.finish(glossy, scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+                            isa.finish(glossy, scene, depth, &mut self.round);
                         }
                         continue;
                     }
                 }
-                let step = self.paths[i as usize].interact(scene, isect, depth, u);
+                let step = self.round.paths[i as usize].interact(scene, isect, depth, u);
                 if let Some(shadow) = step.shadow {
-                    self.shadows.push((i, shadow));
+                    self.round.shadows.push((i, shadow));
                 }
                 if step.goes_on {
-                    self.next.push(i);
+                    self.round.next.push(i);
                 }
             }
-            diffuse.finish(scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
-            isa.finish(glossy, scene, depth, &mut self.paths, &mut self.shadows, &mut self.next);
+            diffuse.finish(scene, depth, &mut self.round);
+            isa.finish(glossy, scene, depth, &mut self.round);
             // Shadow rays.
-            for &(i, Shadow { ray, contribution, light }) in &self.shadows {
+            for &(i, Shadow { ray, contribution, light }) in &self.round.shadows {
                 if !tracer.occluded(ray.o, ray.d, ray.tmax, light) {
-                    self.paths[i as usize].out.radiance += contribution;
+                    self.round.paths[i as usize].out.radiance += contribution;
                 }
             }
-            std::mem::swap(&mut self.live, &mut self.next);
+            std::mem::swap(&mut self.live, &mut self.round.next);
         }
-        for (j, path) in self.paths.iter().enumerate() {
+        for (j, path) in self.round.paths.iter().enumerate() {
             let p = path.finish(scene);
             tile.rays += p.rays as u64;
             if !p.radiance.is_finite() {
@@ -189,12 +186,12 @@ impl Wave {
                 *p = film(j + l);
             }
             for d in camera.directions(points, s.width, s.height) {
-                self.paths.push(Path::new(camera.position, d));
+                self.round.paths.push(Path::new(camera.position, d));
             }
         }
         for j in whole..n {
             let [d] = camera.directions([film(j)], s.width, s.height);
-            self.paths.push(Path::new(camera.position, d));
+            self.round.paths.push(Path::new(camera.position, d));
         }
     }
 }
