@@ -138,7 +138,7 @@ impl LaneBrdf for AshikhminShirley8 {
 /// node test's type names (`accel::NodeTest`: `Avx2` is made only where the CPU has AVX2).
 /// The wave takes its glossy batch this way: inlined into each instruction set's copy of the
 /// render loop, as the Lambert batch is, it made the release build take 5.8 minutes where it
-/// took 1.2; a call a batch of eight interactions costs no time that measures (docs/steps.md).
+/// took 1.6; a call a batch of eight interactions costs no time that measures (docs/steps.md).
 pub trait Finish: Copy {
     fn finish<B: LaneBrdf>(self, batch: &mut Batch<B>, scene: &Scene, depth: u32, round: &mut Round);
 }
