@@ -43,7 +43,7 @@ pub trait LaneBrdf: Default {
 }
 
 /// Lambert's BRDF, Rd / π, a lane each: Rd taken as each lane fills, where a look-up of its
-/// material once a batch cost the Cornell box 2.8 % of its instructions.
+/// material once a batch took the Cornell box 0.7 % more instructions (docs/steps.md).
 #[derive(Default)]
 pub struct Lambert8 {
     rd: V8,
@@ -424,7 +424,8 @@ impl<B: LaneBrdf> Batch<B> {
         [V8::select(take, u, fu), V8::select(take, ns.cross(u), fv), ns]
     }
 
-    /// The lanes' tangent rules from their shapes (`push` took no `TangentRule::Uv`).
+    /// The lanes' tangent rules from their shapes (`push` takes a `TangentRule::Uv` shape
+    /// only for an isotropic lobe, which no tangent orients).
     #[inline(always)]
     fn fill_tangents(&mut self, scene: &Scene) {
         let rule = |shape: &Shape| match shape.tangent {

@@ -2,9 +2,10 @@
 //! are calls: the exponential and logarithm of the Ashikhmin–Shirley lobe and its sampler,
 //! the sines and cosines of the samplers' maps, the arc tangent of the lat-long map. Each is
 //! Cephes' range reduction and minimax polynomial (Moshier), within a few ulps of the exact
-//! value (the tests below measure it against f64). Written branch-free, they compile lane by
-//! lane into vectors (`crate::lanes::F8::map`), and a lane gets the bits the scalar code
-//! gets: what the renderer's lanes need to match its one-path specification bit for bit.
+//! value (the tests below measure it against f64). Written branch-free, they compile into
+//! vectors when called lane by lane in a loop (`crate::brdf::AshikhminShirley8`'s), and a
+//! lane gets the bits the scalar code gets: what the renderer's lanes need to match its
+//! one-path specification bit for bit.
 
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, LOG2_E, PI};
 use std::ops::{Add, Mul, Sub};
@@ -179,7 +180,8 @@ mod tests {
         .fold(0.0, f64::max)
     }
 
-    /// Random arguments over `range`, evenly and by logarithm of the distance to `to`.
+    /// Random arguments over `range`: half of them evenly, half by the logarithm of their
+    /// magnitude (down to 1e-12 of it), where the small values' last digits are at stake.
     fn arguments(range: std::ops::Range<f32>, seed: u64) -> impl Iterator<Item = f32> {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
         (0..200_000).map(move |k| {
